@@ -1,0 +1,1 @@
+"""The ``softbot`` command line. One module per sub-command, each with ``register(subparsers)``."""

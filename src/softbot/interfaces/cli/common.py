@@ -1,0 +1,97 @@
+"""Pieces shared by the sub-commands: --set parsing, output as table / JSON / PNG."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from softbot.errors import InputError
+from softbot.interfaces.files import atomic_write_text
+
+
+def add_output_options(p: argparse.ArgumentParser, plot: bool = True) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    if plot:
+        p.add_argument("--plot", metavar="FILE.png", help="write a plot for people")
+
+
+def add_set_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a model parameter, with its unit (e.g. t0=50um, E_NiTi=45GPa); repeatable",
+    )
+
+
+def parse_sets(items: list[str]) -> dict[str, str]:
+    """``["t0=50um", "a=1,b=2"]`` -> {"t0": "50um", ...}. Values stay strings: the model parses units."""
+    out: dict[str, str] = {}
+    for item in items:
+        if "=" not in item:
+            raise InputError("--set", f"{item!r} must be NAME=VALUE, e.g. t0=50um")
+        name, value = item.split("=", 1)
+        name, value = name.strip(), value.strip()
+        if not name or not value:
+            raise InputError("--set", f"{item!r} must be NAME=VALUE, e.g. t0=50um")
+        out[name] = value
+    return out
+
+
+def jsonable(obj: Any) -> Any:
+    """Numpy/JAX arrays -> lists; non-finite floats -> None so that JSON stays valid and honest."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
+        return jsonable(np.asarray(obj).tolist())
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, np.generic):
+        return jsonable(obj.item())
+    return obj
+
+
+def print_json(obj: dict[str, Any]) -> None:
+    sys.stdout.write(json.dumps(jsonable(obj), indent=2) + "\n")
+
+
+def write_json(path: str, obj: dict[str, Any]) -> None:
+    atomic_write_text(path, json.dumps(jsonable(obj), indent=2) + "\n")
+
+
+def print_table(headers: list[str], rows: list[list[Any]], title: str | None = None) -> None:
+    """A readable plain-text table (rich when the terminal supports it)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=title, show_lines=False)
+    for h in headers:
+        table.add_column(h, justify="right")
+    for r in rows:
+        table.add_row(*[_fmt(v) for v in r])
+    Console(width=max(100, 14 * len(headers))).print(table)
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool | np.bool_):
+        return "yes" if v else "no"
+    if isinstance(v, float | np.floating):
+        if not math.isfinite(float(v)):
+            return "-"
+        return f"{float(v):.4g}"
+    return str(v)
+
+
+def check_png_path(path: str | None, field: str = "--plot") -> None:
+    if path is not None and not path.lower().endswith(".png"):
+        raise InputError(field, f"{path!r} must end in .png")

@@ -1,0 +1,59 @@
+"""Entry point of the ``softbot`` command.
+
+Bad input anywhere below becomes one line on stderr and exit code 2 (no traceback); every
+sub-command lives in its own module of this package and is listed in ``COMMANDS``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from softbot.errors import InputError
+
+# Sub-command modules of softbot.interfaces.cli, in the order `softbot --help` lists them.
+COMMANDS: list[str] = [
+    "block",
+    "chain",
+    "table",
+    "grasp",
+    "calibrate",
+    "reproduce",
+    "demo",
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"softbot {self.prog.split()[-1]}: error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="softbot", description="Model, simulate and design smart-material robots.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in COMMANDS:
+        importlib.import_module(f"softbot.interfaces.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code = args.func(args)
+    except InputError as exc:
+        sys.stderr.write(f"softbot {args.command}: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("softbot: interrupted\n")
+        return 130
+    return int(code or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

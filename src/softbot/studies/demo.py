@@ -1,0 +1,83 @@
+"""``softbot demo``: a report folder (index.html + PNG plots) of every robot softbot models.
+
+Each robot contributes a section module listed in ``SECTIONS``; a section's ``run(out_dir)``
+returns a ``Section``. A section that fails is reported in the index as failed, with the reason,
+and the others still run.
+"""
+
+from __future__ import annotations
+
+import html
+import importlib
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from softbot.interfaces.files import atomic_write_text
+
+SECTIONS: list[str] = [
+    "softbot.studies.demo_blocks",
+]
+
+
+@dataclass
+class Section:
+    title: str
+    paragraphs: list[str] = field(default_factory=list)  # already-escaped HTML fragments
+    images: list[tuple[str, str]] = field(default_factory=list)  # (file name in out_dir, caption)
+    tables: list[tuple[list[str], list[list[str]]]] = field(default_factory=list)
+
+
+def run_demo(out_dir: str | Path) -> tuple[Path, list[tuple[str, bool, float]]]:
+    from rich.progress import Progress
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sections: list[Section] = []
+    summary: list[tuple[str, bool, float]] = []
+    with Progress(transient=True) as progress:
+        task = progress.add_task("demo", total=len(SECTIONS))
+        for name in SECTIONS:
+            t = time.perf_counter()
+            try:
+                sec = importlib.import_module(name).run(out)
+                ok = True
+            except Exception as exc:  # a broken section must not hide the others
+                sec = Section(
+                    title=f"{name} (FAILED)",
+                    paragraphs=[f"<pre>{html.escape(''.join(traceback.format_exception(exc)))}</pre>"],
+                )
+                ok = False
+            sections.append(sec)
+            summary.append((sec.title, ok, time.perf_counter() - t))
+            progress.advance(task)
+    atomic_write_text(out / "index.html", _render(sections))
+    return out / "index.html", summary
+
+
+def _render(sections: list[Section]) -> str:
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>softbot demo</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+        "img{max-width:100%;border:1px solid #ddd}table{border-collapse:collapse;font-size:90%}"
+        "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}figure{margin:1em 0}</style>",
+        "</head><body><h1>softbot demo report</h1>",
+        "<ul>" + "".join(f"<li><a href='#s{i}'>{html.escape(s.title)}</a></li>" for i, s in enumerate(sections))
+        + "</ul>",
+    ]
+    for i, s in enumerate(sections):
+        parts.append(f"<h2 id='s{i}'>{html.escape(s.title)}</h2>")
+        parts.extend(f"<p>{p}</p>" for p in s.paragraphs)
+        for headers, rows in s.tables:
+            parts.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in headers) + "</tr>")
+            for r in rows:
+                parts.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>")
+            parts.append("</table>")
+        for img, caption in s.images:
+            parts.append(
+                f"<figure><img src='{html.escape(img)}' alt='{html.escape(caption)}'>"
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+            )
+    parts.append("</body></html>")
+    return "\n".join(parts)

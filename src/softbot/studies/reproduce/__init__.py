@@ -1,0 +1,38 @@
+"""Reproductions of the papers' stated numbers: each module's ``run()`` returns ``Row``s.
+
+Withheld values are never guessed: only numbers the papers state appear here.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+from softbot.errors import InputError
+
+REPRODUCTIONS: dict[str, str] = {
+    "building-blocks": "softbot.studies.reproduce.building_blocks",
+}
+
+
+@dataclass(frozen=True)
+class Row:
+    quantity: str
+    paper: float | None
+    softbot: float | None
+    unit: str
+    tolerance: str  # e.g. "2 %" or "±2 Hz", with its reason in ``note``
+    within: bool | None  # None where the paper gives no tolerance to judge by
+    note: str = ""
+
+    @property
+    def difference(self) -> float | None:
+        if self.paper is None or self.softbot is None:
+            return None
+        return self.softbot - self.paper
+
+
+def reproduce(name: str) -> list[Row]:
+    if name not in REPRODUCTIONS:
+        raise InputError("reproduce", f"unknown study {name!r}; known: {', '.join(sorted(REPRODUCTIONS))}")
+    return importlib.import_module(REPRODUCTIONS[name]).run()

@@ -1,0 +1,162 @@
+"""The one pint registry, and parsing of quantities typed by people into SI floats.
+
+Everything inside softbot is SI (m, kg, s, N, V, Pa, rad). Units exist only at the boundary.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from functools import lru_cache
+
+import numpy as np
+import pint
+
+from softbot.errors import InputError
+
+ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+Q_ = ureg.Quantity
+
+# Dimension names people use for fields, mapped to the SI unit softbot stores.
+SI_UNITS: dict[str, str] = {
+    "length": "m",
+    "mass": "kg",
+    "force": "N",
+    "voltage": "V",
+    "frequency": "Hz",
+    "time": "s",
+    "angle": "rad",
+    "pressure": "Pa",
+    "dimensionless": "",
+    "density": "kg/m**3",
+    "stiffness": "N/m",
+    "field": "V/m",
+    "mass_per_length": "kg/m",
+    "inertia": "kg*m**2",
+}
+
+_NUMBER = re.compile(r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*")
+
+
+@lru_cache(maxsize=4096)
+def _parse(text: str) -> pint.Quantity:
+    return ureg.Quantity(text)
+
+
+def parse_quantity(text: str | float | int, dimension: str, field: str) -> float:
+    """Parse ``"0.31 mm"`` (or ``"0.31mm"``) into an SI float of the given dimension.
+
+    A bare number is accepted only for dimensionless fields and angles are never bare
+    (``"30deg"`` or ``"0.5rad"``), so a unit can never be silently assumed.
+    """
+    if dimension not in SI_UNITS:
+        raise KeyError(dimension)
+    if isinstance(text, bool):
+        raise InputError(field, f"expected a {dimension} quantity, got a boolean")
+    if isinstance(text, int | float):
+        if dimension != "dimensionless":
+            raise InputError(field, f"needs a unit (a {dimension}, e.g. {_example(dimension)}), got {text!r}")
+        value = float(text)
+    else:
+        s = str(text).strip()
+        if not s:
+            raise InputError(field, f"empty; expected a {dimension} such as {_example(dimension)}")
+        try:
+            q = _parse(s)
+        except Exception:
+            raise InputError(field, f"cannot read {s!r} as a {dimension} such as {_example(dimension)}") from None
+        if not isinstance(q, pint.Quantity):
+            q = Q_(float(q), "")
+        if dimension == "dimensionless":
+            if not q.dimensionless:
+                raise InputError(field, f"must be a plain number, got {s!r}")
+            value = float(q.to("").magnitude)
+        else:
+            if q.dimensionless and dimension != "angle":
+                raise InputError(field, f"needs a unit (a {dimension}, e.g. {_example(dimension)}), got {s!r}")
+            if dimension == "angle" and q.unitless:
+                raise InputError(field, f"needs an angle unit (deg or rad), got {s!r}")
+            try:
+                value = float(q.to(SI_UNITS[dimension]).magnitude)
+            except pint.DimensionalityError:
+                raise InputError(field, f"{s!r} is not a {dimension} (e.g. {_example(dimension)})") from None
+    if not math.isfinite(value):
+        raise InputError(field, f"must be finite, got {text!r}")
+    return value
+
+
+def to_si(value: float, unit: str) -> float:
+    """Convert a number in ``unit`` into SI (used for CSV columns whose header carries the unit)."""
+    return float(Q_(value, unit).to_base_units().magnitude)
+
+
+def unit_factor(unit: str, dimension: str, field: str) -> float:
+    """The factor that turns a number in ``unit`` into SI of ``dimension``; raises InputError."""
+    if dimension == "dimensionless" and unit.strip() in ("", "1", "-"):
+        return 1.0
+    try:
+        q = Q_(1.0, unit)
+        return float(q.to(SI_UNITS[dimension]).magnitude)
+    except Exception:
+        raise InputError(field, f"unit {unit!r} is not a {dimension} unit (e.g. {_example(dimension)})") from None
+
+
+def parse_range(text: str, dimension: str, field: str) -> np.ndarray:
+    """Parse ``"0:2.8:0.1kV"`` (start:stop:step, stop included) or ``"1,3,6g"`` into SI values.
+
+    A unit written once at the end applies to every number; each number may also carry its own.
+    """
+    s = str(text).strip()
+    if not s:
+        raise InputError(field, "empty; expected start:stop:step or a list a,b,c with a unit")
+    if ":" in s:
+        parts = s.split(":")
+        if len(parts) != 3:
+            raise InputError(field, f"range {s!r} must be start:stop:step, e.g. 0:2.8:0.1kV")
+        unit = _trailing_unit(parts[-1])
+        start, stop, step = (parse_quantity(_with_unit(p, unit), dimension, field) for p in parts)
+        if step <= 0:
+            raise InputError(field, f"step must be positive in {s!r}")
+        if stop < start:
+            raise InputError(field, f"empty range {s!r}: stop is below start")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > 1_000_000:
+            raise InputError(field, f"range {s!r} has {n} points; at most 1,000,000 are allowed")
+        return start + step * np.arange(n)
+    parts = [p for p in s.split(",")]
+    if any(not p.strip() for p in parts):
+        raise InputError(field, f"list {s!r} has an empty entry")
+    unit = _trailing_unit(parts[-1])
+    return np.array([parse_quantity(_with_unit(p, unit), dimension, field) for p in parts])
+
+
+def _trailing_unit(last: str) -> str:
+    m = _NUMBER.match(last)
+    return last[m.end():].strip() if m else ""
+
+
+def _with_unit(part: str, unit: str) -> str:
+    part = part.strip()
+    m = _NUMBER.match(part)
+    if m and m.end() == len(part) and unit:
+        return f"{part} {unit}"
+    return part
+
+
+def _example(dimension: str) -> str:
+    return {
+        "length": "'0.31 mm'",
+        "mass": "'3 g'",
+        "force": "'0.1 N'",
+        "voltage": "'2.8 kV'",
+        "frequency": "'23 Hz'",
+        "time": "'10 ms'",
+        "angle": "'30 deg'",
+        "pressure": "'50 GPa'",
+        "dimensionless": "'1.5'",
+        "density": "'1050 kg/m^3'",
+        "stiffness": "'59.7 N/m'",
+        "field": "'80 V/um'",
+        "mass_per_length": "'0.03 kg/m'",
+        "inertia": "'1e-6 kg*m^2'",
+    }[dimension]
