@@ -1,0 +1,324 @@
+"""Equilibria of energies U(x; args): Newton on ∇U with the autodiff Hessian, and load-path following.
+
+Solvers are values passed in (``minimize(f, x0, args, solver=Newton())``):
+
+``Newton``        globalised: eigenvalue-modified Hessian (a descent direction even where U is not
+                  convex), step cap and Armijo backtracking; iterates until converged or ``max_iter``.
+``FixedNewton``   a fixed number of capped Newton steps, no line search: the fast batched path for
+                  well-posed problems (the block table, benchmarks). Whether it converged is still
+                  reported, from the size of its last step and the Hessian there.
+``LocalNewton``   capped Newton that refuses to leave the convex region it starts in (every iterate
+                  must have a positive-definite Hessian). ``follow`` uses it to stay on one branch of
+                  equilibria; when it fails, the branch has been lost (a fold: pull-in, snap-through).
+
+Every result says how it was obtained: ``converged``, ``stable`` (Hessian positive definite),
+``iterations``, ``step`` (size of the last Newton step) and ``min_eig``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+from softbot.pytree import pytree_dataclass
+
+Energy = Callable[..., Array]
+
+
+@pytree_dataclass
+class Equilibrium:
+    x: Array
+    energy: Array
+    step: Array  # size of the last Newton step (inf-norm, units of x)
+    min_eig: Array  # smallest Hessian eigenvalue at x
+    iterations: Array
+    converged: Array
+    stable: Array
+
+
+def _derivs(f: Energy, x: Array, args: tuple) -> tuple[Array, Array]:
+    g = jax.grad(f)(x, *args)
+    H = jax.hessian(f)(x, *args)
+    return g, H
+
+
+def _min_eig(H: Array) -> Array:
+    return H if H.ndim == 0 else jnp.linalg.eigvalsh(H)[0]
+
+
+def _cap(d: Array, max_step: float) -> Array:
+    n = jnp.max(jnp.abs(d))
+    return d * jnp.minimum(1.0, max_step / jnp.where(n > 0, n, 1.0))
+
+
+def _finish(f: Energy, x: Array, args: tuple, step: Array, it: Array, xtol: float) -> Equilibrium:
+    g, H = _derivs(f, x, args)
+    lam = _min_eig(H)
+    finite = jnp.all(jnp.isfinite(x)) & jnp.all(jnp.isfinite(g)) & jnp.isfinite(lam)
+    # the Newton step that would follow, to judge convergence by the solver's own measure
+    d = -g / H if H.ndim == 0 else -jnp.linalg.solve(H, g)
+    last = jnp.maximum(step, jnp.max(jnp.abs(d)))
+    converged = finite & (jnp.max(jnp.abs(d)) < xtol)
+    scale = jnp.max(jnp.abs(H)) if H.ndim else jnp.abs(H)
+    stable = finite & (lam > 1e-12 * scale)
+    return Equilibrium(
+        x=x, energy=f(x, *args), step=last, min_eig=lam, iterations=it, converged=converged, stable=stable
+    )
+
+
+@dataclass(frozen=True)
+class FixedNewton:
+    iters: int = 8
+    xtol: float = 1e-9
+    max_step: float = 0.3
+
+    def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+        x = jnp.asarray(x0, dtype=float)
+        step = jnp.asarray(jnp.inf)
+        for _ in range(self.iters):
+            g, H = _derivs(f, x, args)
+            if x.ndim == 0:
+                d = jnp.where(H > 0, -g / H, -jnp.sign(g) * self.max_step)
+            else:
+                d = -jnp.linalg.solve(H, g)
+                d = jnp.where(jnp.dot(d, g) < 0, d, -g / jnp.max(jnp.abs(jnp.diag(H))))
+            d = _cap(d, self.max_step)
+            x = x + d
+            step = jnp.max(jnp.abs(d))
+        return _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
+
+
+@dataclass(frozen=True)
+class Newton:
+    max_iter: int = 60
+    xtol: float = 1e-10
+    max_step: float = 0.3
+    c_armijo: float = 1e-4
+
+    def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+        x0 = jnp.asarray(x0, dtype=float)
+
+        def direction(g: Array, H: Array) -> Array:
+            if H.ndim == 0:
+                return -g / jnp.maximum(jnp.abs(H), 1e-12 * (1.0 + jnp.abs(g)))
+            w, Q = jnp.linalg.eigh(H)
+            floor = 1e-8 * jnp.max(jnp.abs(w)) + 1e-300
+            return -Q @ ((Q.T @ g) / jnp.maximum(jnp.abs(w), floor))
+
+        def cond(s: tuple) -> Array:
+            _, it, step, _ = s
+            return (it < self.max_iter) & (step >= self.xtol)
+
+        def body(s: tuple) -> tuple:
+            x, it, _, _ = s
+            g, H = _derivs(f, x, args)
+            d = _cap(direction(g, H), self.max_step)
+            fx = f(x, *args)
+            slope = jnp.sum(g * d)
+            small = jnp.max(jnp.abs(d)) < 1e-6  # quadratic regime: energy differences are round-off
+
+            def ls_cond(t: Array) -> Array:
+                bad = f(x + t * d, *args) > fx + self.c_armijo * t * slope
+                return bad & (t > 1e-10) & ~small
+
+            t = jax.lax.while_loop(ls_cond, lambda t: 0.5 * t, jnp.asarray(1.0))
+            xn = x + t * d
+            return xn, it + 1, jnp.max(jnp.abs(t * d)), slope
+
+        x, it, step, _ = jax.lax.while_loop(
+            cond, body, (x0, jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(0.0))
+        )
+        return _finish(f, x, args, step, it, self.xtol)
+
+
+@dataclass(frozen=True)
+class LocalNewton:
+    max_iter: int = 30
+    xtol: float = 1e-10
+    max_step: float = 0.05
+
+    def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+        x0 = jnp.asarray(x0, dtype=float)
+
+        def cond(s: tuple) -> Array:
+            _, it, step, ok = s
+            return (it < self.max_iter) & (step >= self.xtol) & ok
+
+        def body(s: tuple) -> tuple:
+            x, it, _, _ = s
+            g, H = _derivs(f, x, args)
+            ok = _min_eig(H) > 0
+            d = -g / H if H.ndim == 0 else -jnp.linalg.solve(H, g)
+            d = _cap(d, self.max_step)
+            return jnp.where(ok, x + d, x), it + 1, jnp.max(jnp.abs(d)), ok
+
+        x, it, step, ok = jax.lax.while_loop(
+            cond, body, (x0, jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(True))
+        )
+        res = _finish(f, x, args, step, it, self.xtol)
+        good = ok & res.converged & res.stable
+        return Equilibrium(
+            x=res.x, energy=res.energy, step=res.step, min_eig=res.min_eig, iterations=it,
+            converged=good, stable=res.stable & ok,
+        )
+
+
+Solver = FixedNewton | Newton | LocalNewton
+
+
+def minimize(f: Energy, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:
+    """The equilibrium of ``f(x, *args)`` nearest ``x0`` that ``solver`` finds."""
+    return (solver or Newton()).minimize(f, x0, args)
+
+
+@dataclass(frozen=True)
+class PathResult:
+    """Equilibria along a load path s_k (e.g. voltage), followed on one branch from s_0."""
+
+    s: np.ndarray
+    x: np.ndarray  # (K, ...) NaN where no equilibrium on the branch exists
+    valid: np.ndarray  # (K,) bool: converged and stable on the followed branch
+    min_eig: np.ndarray
+    iterations: np.ndarray
+    lost_at: float | None  # the load at which the branch ends (fold), None if it never ends
+    x_at_loss: np.ndarray | None
+
+
+def follow(
+    f: Callable[..., Array],
+    x0: Array,
+    s_values: np.ndarray,
+    args: tuple = (),
+    first: Solver | None = None,
+    local: LocalNewton | None = None,
+    bisections: int = 48,
+) -> PathResult:
+    """Follow the equilibrium branch of ``f(x, s, *args)`` through ``s_values`` (increasing).
+
+    The first point is solved with ``first`` (globalised Newton) from ``x0``; each later point with
+    ``LocalNewton`` from the previous one, which cannot jump to another branch. Where it fails the
+    branch has been lost; the load of the fold is then located by bisection and refined with the
+    extended system ∇U = 0, H v = 0 (the critical load, e.g. the pull-in voltage).
+    """
+    first = first or Newton()
+    local = local or LocalNewton()
+    s_values = np.asarray(s_values, dtype=float)
+    solve_first = _jit_solver(f, first)
+    solve_local = _jit_solver(f, local)
+
+    r0 = solve_first(jnp.asarray(x0, dtype=float), s_values[0], args)
+    xs, valid, eigs, iters = [], [], [], []
+    x_prev = r0.x
+    ok0 = bool(r0.converged & r0.stable)
+    lost_at: float | None = None
+    x_loss: np.ndarray | None = None
+    if not ok0:
+        lost_at, x_loss = float(s_values[0]), None
+    alive = ok0
+    for k, s in enumerate(s_values):
+        if not alive:
+            xs.append(np.full(np.shape(x_prev), np.nan))
+            valid.append(False)
+            eigs.append(np.nan)
+            iters.append(0)
+            continue
+        r = r0 if k == 0 else solve_local(x_prev, s, args)
+        if bool(r.converged):
+            x_prev = r.x
+            xs.append(np.asarray(r.x))
+            valid.append(True)
+            eigs.append(float(r.min_eig))
+            iters.append(int(r.iterations))
+            continue
+        # the branch ends between s_{k-1} and s_k: bisect, then refine on the fold
+        lo, hi, x_lo = float(s_values[k - 1]), float(s), x_prev
+        for _ in range(bisections):
+            mid = 0.5 * (lo + hi)
+            rm = solve_local(x_lo, mid, args)
+            if bool(rm.converged):
+                lo, x_lo = mid, rm.x
+            else:
+                hi = mid
+            if hi - lo <= 1e-12 * max(abs(hi), 1.0):
+                break
+        s_fold, x_fold = _refine_fold(f, x_lo, lo, args)
+        if s_fold is None or not (lo - 1e-3 * abs(lo) <= s_fold <= hi + 1e-3 * abs(hi)):
+            s_fold, x_fold = 0.5 * (lo + hi), np.asarray(x_lo)
+        lost_at, x_loss = float(s_fold), np.asarray(x_fold)
+        alive = False
+        xs.append(np.full(np.shape(x_prev), np.nan))
+        valid.append(False)
+        eigs.append(np.nan)
+        iters.append(int(r.iterations))
+    return PathResult(
+        s=s_values,
+        x=np.array(xs),
+        valid=np.array(valid, dtype=bool),
+        min_eig=np.array(eigs),
+        iterations=np.array(iters),
+        lost_at=lost_at,
+        x_at_loss=x_loss,
+    )
+
+
+_JIT_CACHE: dict[tuple[Any, Any], Any] = {}
+
+
+def _jit_solver(f: Callable[..., Array], solver: Solver) -> Callable[..., Equilibrium]:
+    key = (f, solver)
+    if key not in _JIT_CACHE:
+
+        def run(x0: Array, s: Array, args: tuple) -> Equilibrium:
+            return solver.minimize(lambda x, *a: f(x, s, *a), x0, args)
+
+        _JIT_CACHE[key] = jax.jit(run)
+    return _JIT_CACHE[key]
+
+
+def _refine_fold(
+    f: Callable[..., Array], x: Array, s: float, args: tuple, iters: int = 30
+) -> tuple[float | None, np.ndarray]:
+    """Newton on the extended system [∇U(x,s); H(x,s) v; v·v − 1] for the fold (x*, s*, v*)."""
+    x = jnp.atleast_1d(jnp.asarray(x, dtype=float))
+    scalar = jnp.ndim(x) == 1 and x.shape[0] == 1
+
+    def U(xv: Array, sv: Array) -> Array:
+        return f(xv[0] if scalar else xv, sv, *args)
+
+    H = jax.hessian(U)(x, s)
+    w, Q = jnp.linalg.eigh(H)
+    v = Q[:, 0]
+    n = x.shape[0]
+
+    def residual(z: Array) -> Array:
+        xv, sv, vv = z[:n], z[n], z[n + 1 :]
+        g = jax.grad(U)(xv, sv)
+        Hv = jax.jvp(lambda y: jax.grad(U)(y, sv), (xv,), (vv,))[1]
+        return jnp.concatenate([g, Hv, jnp.array([vv @ vv - 1.0])])
+
+    z = jnp.concatenate([x, jnp.array([s]), v])
+    res_fn = jax.jit(residual)
+    jac_fn = jax.jit(jax.jacfwd(residual))
+    scale_s = max(abs(s), 1.0)
+    for _ in range(iters):
+        r = res_fn(z)
+        J = jac_fn(z)
+        try:
+            dz = np.linalg.solve(np.asarray(J), -np.asarray(r))
+        except np.linalg.LinAlgError:
+            return None, np.asarray(x)
+        z = z + dz
+        if not np.all(np.isfinite(np.asarray(z))):
+            return None, np.asarray(x)
+        if abs(dz[n]) < 1e-13 * scale_s and np.max(np.abs(dz[:n])) < 1e-12:
+            break
+    else:
+        return None, np.asarray(x)
+    xs = np.asarray(z[:n])
+    return float(z[n]), (xs[0] if scalar else xs)

@@ -1,0 +1,66 @@
+"""Constant-curvature kinematics of chained blocks (Atia et al. 2024, Eqs. 30–33).
+
+Block m bends by θ_m in the plane at direction angle φ_m of its base frame. Its centreline is an arc of
+length D_m = L_m + 2 L_rigid − h θ_m (Eq. 30): the caps are folded into the arc, and the centreline lies
+h = 8 mm from the rods on the concave side, so it shortens as the block bends. Frames chain as
+R_{m+1} = R_m Rz(φ_m) Ry(θ_m) (Eq. 32), so φ_m is measured from the previous block's bending plane: a
+chain with all φ = 0 is planar and bends toward +X.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+
+
+def _sinc(x: Array) -> Array:
+    """sin(x)/x with every derivative finite at 0 (jnp.sinc is sin(πx)/(πx))."""
+    return jnp.sinc(x / jnp.pi)
+
+
+def arc_point(length: Array, theta: Array, phi: Array, s: Array | float = 1.0) -> Array:
+    """Point at fraction ``s`` of a constant-curvature arc, in the arc's base frame.
+
+    Radius length/θ; the point at angle sθ is (length/θ)·[(1−cos sθ) cos φ, (1−cos sθ) sin φ, sin sθ]
+    (Eq. 31 for s = 1, Eq. 33 for s = ½), written with sinc so that θ = 0 is the straight block.
+    """
+    a = s * theta
+    half = 0.5 * a
+    lateral = length * s * jnp.sin(half) * _sinc(half)  # (length/θ)(1 − cos sθ)
+    axial = length * s * _sinc(a)  # (length/θ) sin sθ
+    return jnp.stack([lateral * jnp.cos(phi), lateral * jnp.sin(phi), axial], axis=-1)
+
+
+def rot_z(a: Array) -> Array:
+    c, s = jnp.cos(a), jnp.sin(a)
+    z, o = jnp.zeros_like(a), jnp.ones_like(a)
+    return jnp.array([[c, -s, z], [s, c, z], [z, z, o]])
+
+
+def rot_y(a: Array) -> Array:
+    c, s = jnp.cos(a), jnp.sin(a)
+    z, o = jnp.zeros_like(a), jnp.ones_like(a)
+    return jnp.array([[c, z, s], [z, o, z], [-s, z, c]])
+
+
+def chain_points(
+    theta: Array, phi: Array, length: Array, base_rotation: Array | None = None
+) -> tuple[Array, Array, Array]:
+    """Tips P_m (M,3), centroids P_cm (M,3) and frames R_m (M,3,3) of a chain, base at the origin.
+
+    ``length`` is the per-block centreline length D_m(θ_m). ``base_rotation`` orients the first block
+    (identity: the chain starts along +Z).
+    """
+    R0 = jnp.eye(3) if base_rotation is None else base_rotation
+
+    def step(carry: tuple[Array, Array], block: tuple[Array, Array, Array]):
+        R, P = carry
+        th, ph, Dm = block
+        tip = P + R @ arc_point(Dm, th, ph, 1.0)
+        mid = P + R @ arc_point(Dm, th, ph, 0.5)
+        R_next = R @ rot_z(ph) @ rot_y(th)
+        return (R_next, tip), (tip, mid, R)
+
+    _, (tips, mids, frames) = jax.lax.scan(step, (R0, jnp.zeros(3)), (theta, phi, length))
+    return tips, mids, frames
