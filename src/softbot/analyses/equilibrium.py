@@ -34,7 +34,6 @@ Energy = Callable[..., Array]
 @pytree_dataclass
 class Equilibrium:
     x: Array
-    energy: Array
     step: Array  # size of the last Newton step (inf-norm, units of x)
     min_eig: Array  # smallest Hessian eigenvalue at x
     iterations: Array
@@ -43,8 +42,12 @@ class Equilibrium:
 
 
 def _derivs(f: Energy, x: Array, args: tuple) -> tuple[Array, Array]:
-    g = jax.grad(f)(x, *args)
-    H = jax.hessian(f)(x, *args)
+    """Gradient and Hessian in one forward-over-reverse pass (shares the primal work)."""
+    grad = jax.grad(f)
+    if jnp.ndim(x) == 0:
+        return jax.jvp(lambda y: grad(y, *args), (x,), (jnp.ones_like(x),))
+    g = grad(x, *args)
+    H = jax.jacfwd(grad)(x, *args)
     return g, H
 
 
@@ -58,31 +61,44 @@ def _cap(d: Array, max_step: float) -> Array:
 
 
 def _finish(f: Energy, x: Array, args: tuple, step: Array, it: Array, xtol: float) -> Equilibrium:
+    """Judge the result by the solver's own measure: the Newton step that would follow, and H there.
+
+    Comparisons with NaN are False, so a diverged solve is never reported converged or stable.
+    """
     g, H = _derivs(f, x, args)
-    lam = _min_eig(H)
-    finite = jnp.all(jnp.isfinite(x)) & jnp.all(jnp.isfinite(g)) & jnp.isfinite(lam)
-    # the Newton step that would follow, to judge convergence by the solver's own measure
-    d = -g / H if H.ndim == 0 else -jnp.linalg.solve(H, g)
-    last = jnp.maximum(step, jnp.max(jnp.abs(d)))
-    converged = finite & (jnp.max(jnp.abs(d)) < xtol)
-    scale = jnp.max(jnp.abs(H)) if H.ndim else jnp.abs(H)
-    stable = finite & (lam > 1e-12 * scale)
+    # materialise once: otherwise XLA re-derives the whole Newton chain for each output field
+    x, g, H, step = jax.lax.optimization_barrier((x, g, H, step))
+    if H.ndim == 0:
+        nxt = jnp.abs(g / H)
+        lam = H
+        stable = H > 0
+    else:
+        nxt = jnp.max(jnp.abs(jnp.linalg.solve(H, g)))
+        lam = jnp.linalg.eigvalsh(H)[0]
+        stable = lam > 1e-12 * jnp.max(jnp.abs(H))
     return Equilibrium(
-        x=x, energy=f(x, *args), step=last, min_eig=lam, iterations=it, converged=converged, stable=stable
+        x=x, step=jnp.maximum(step, nxt), min_eig=lam, iterations=it, converged=nxt < xtol, stable=stable
     )
 
 
 @dataclass(frozen=True)
 class FixedNewton:
-    iters: int = 8
+    """``require_convex``: report not-converged if any iterate had a Hessian that was not positive
+    definite — so a warm start that crossed a fold can never pass for a continuation of its branch."""
+
+    iters: int = 6
     xtol: float = 1e-9
-    max_step: float = 0.3
+    max_step: float = 0.5
+    require_convex: bool = False
 
     def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
         x = jnp.asarray(x0, dtype=float)
         step = jnp.asarray(jnp.inf)
+        convex = jnp.asarray(True)
         for _ in range(self.iters):
             g, H = _derivs(f, x, args)
+            if self.require_convex:
+                convex = convex & (_min_eig(H) > 0)
             if x.ndim == 0:
                 d = jnp.where(H > 0, -g / H, -jnp.sign(g) * self.max_step)
             else:
@@ -91,7 +107,13 @@ class FixedNewton:
             d = _cap(d, self.max_step)
             x = x + d
             step = jnp.max(jnp.abs(d))
-        return _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
+        res = _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
+        if self.require_convex:
+            res = Equilibrium(
+                x=res.x, step=res.step, min_eig=res.min_eig, iterations=res.iterations,
+                converged=res.converged & convex, stable=res.stable,
+            )
+        return res
 
 
 @dataclass(frozen=True)
@@ -164,12 +186,17 @@ class LocalNewton:
         res = _finish(f, x, args, step, it, self.xtol)
         good = ok & res.converged & res.stable
         return Equilibrium(
-            x=res.x, energy=res.energy, step=res.step, min_eig=res.min_eig, iterations=it,
-            converged=good, stable=res.stable & ok,
+            x=res.x, step=res.step, min_eig=res.min_eig, iterations=it, converged=good, stable=res.stable & ok
         )
 
 
 Solver = FixedNewton | Newton | LocalNewton
+
+
+def batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
+    """``vmap(fn)(*xs)`` evaluated in chunks of ``batch_size``: the working set stays in cache, which on
+    a CPU is worth about 2x over one vmap across a large batch. Leading axes of ``xs`` must agree."""
+    return jax.lax.map(lambda a: fn(*a), xs, batch_size=batch_size)
 
 
 def minimize(f: Energy, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:

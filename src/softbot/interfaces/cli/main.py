@@ -18,8 +18,6 @@ COMMANDS: list[str] = [
     "block",
     "chain",
     "table",
-    "grasp",
-    "calibrate",
     "reproduce",
     "demo",
 ]
@@ -49,6 +47,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         sys.stderr.write(f"softbot {args.command}: error: {exc}\n")
         return 2
+    except BrokenPipeError:  # output piped into head & co.
+        return 0
     except KeyboardInterrupt:
         sys.stderr.write("softbot: interrupted\n")
         return 130

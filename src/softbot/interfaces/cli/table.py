@@ -1,0 +1,108 @@
+"""``softbot table``: the 84-design look-up table at any voltages and loads."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+
+import numpy as np
+
+from softbot.components.dea_block import G
+from softbot.errors import InputError
+from softbot.interfaces.cli.blockopts import overrides, parse_loads, parse_voltages
+from softbot.interfaces.cli.common import add_output_options, add_set_option, print_json, print_table
+from softbot.interfaces.files import atomic_write_text
+from softbot.models.block_inputs import check_values
+from softbot.models.designs import design
+from softbot.studies.table import Table, lookup_table
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("table", help="the 84-design look-up table (IDs as in the paper)")
+    p.add_argument("--voltage", default="0kV", help="voltage, list or ramp with unit (default 0kV)")
+    p.add_argument("--load", default="0g", help="tip load(s) as masses (1,3,6g) or forces (N); default 0")
+    p.add_argument("--out", metavar="FILE.csv", help="write every row to CSV (or .nc for NetCDF)")
+    add_set_option(p)
+    add_output_options(p, plot=False)
+    p.set_defaults(func=run)
+
+
+def table_csv(t: Table) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["id", "D [mm]", "L [mm]", "lambda1", "voltage [kV]", "load [N]", "theta [deg]", "valid",
+                "above_breakdown", "slack"])
+    for i, id_ in enumerate(t.ids):
+        for k, v in enumerate(t.voltage):
+            for j, load in enumerate(t.load):
+                th = t.theta[i, k, j]
+                w.writerow([int(id_), f"{t.D[i] * 1e3:g}", f"{t.L[i] * 1e3:g}", f"{t.lambda1[i]:g}", f"{v / 1e3:g}",
+                            f"{load:g}", "" if np.isnan(th) else f"{np.degrees(th):.6f}", bool(t.valid[i, k, j]),
+                            bool(t.above_breakdown[i, k, j]), bool(t.slack[i, k, j])])
+    return buf.getvalue()
+
+
+def run(args: argparse.Namespace) -> int:
+    sets = overrides(args)
+    for i in (1, 84):  # validate overrides against both ends of the grid
+        D, L, lam = design(i)
+        check_values({"D": D, "L": L, "lambda1": lam, **sets}, where=f"design {i}: ")
+    if args.out and not args.out.lower().endswith((".csv", ".nc")):
+        raise InputError("--out", f"{args.out!r} must end in .csv or .nc")
+    voltages = parse_voltages(args.voltage)
+    loads = parse_loads(args.load)
+    t = lookup_table(voltages, loads, sets)
+    if args.out:
+        if args.out.lower().endswith(".nc"):
+            from softbot.interfaces.files import atomic_write
+
+            data = t.to_xarray().to_netcdf(engine="scipy")
+            atomic_write(args.out, lambda f: f.write(bytes(data)))
+        else:
+            atomic_write_text(args.out, table_csv(t))
+    single = voltages.size == 1 and loads.size == 1
+    deg = np.degrees(t.theta)
+    if args.json:
+        print_json(
+            {
+                "method": t.method,
+                "parameters": sets,
+                "voltage_kV": t.voltage / 1e3,
+                "load_N": t.load,
+                "theta_deg_layout": "number" if single else "[voltage][load]",
+                "rows": [
+                    {
+                        "id": int(t.ids[i]),
+                        "D_mm": float(t.D[i] * 1e3),
+                        "L_mm": float(t.L[i] * 1e3),
+                        "lambda1": float(t.lambda1[i]),
+                        "theta_deg": float(deg[i, 0, 0]) if single else deg[i],
+                        "valid": bool(t.valid[i].all()) if single else t.valid[i],
+                        "instability_voltage_kV": [None if np.isnan(x) else x / 1e3 for x in t.instability_voltage[i]],
+                    }
+                    for i in range(len(t.ids))
+                ],
+                "out": args.out,
+            }
+        )
+        return 0
+    k_last = len(t.voltage) - 1
+    headers = ["ID", "D mm", "L mm", "lambda1"] + [
+        f"theta deg @ {t.voltage[k] / 1e3:g} kV, {t.load[j] / G * 1e3:.3g} g"
+        for k in sorted({0, k_last})
+        for j in range(len(t.load))
+    ]
+    rows = [
+        [int(t.ids[i]), t.D[i] * 1e3, t.L[i] * 1e3, t.lambda1[i]]
+        + [deg[i, k, j] for k in sorted({0, k_last}) for j in range(len(t.load))]
+        for i in range(len(t.ids))
+    ]
+    print_table(headers, rows, title="look-up table (lambda1*lambda2 = 2.5)")
+    if not t.valid.all():
+        print(f"{int((~t.valid).sum())} point(s) have no stable equilibrium on the branch from 0 V (shown as -)")
+    if t.above_breakdown.any():
+        print(f"{int(t.above_breakdown.sum())} point(s) have a film field above breakdown strength (flagged)")
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,94 @@
+"""Validation of block parameters typed by people (CLI options, ``--set``, CSV columns).
+
+Names and dimensions come from ``components.dea_block.BLOCK_PARAMETERS``; ranges are checked by a
+pydantic model so that every violation is reported as one line naming the field.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from softbot.components.dea_block import BLOCK_PARAMETERS, PAPER_DEFAULTS
+from softbot.errors import InputError
+from softbot.units import parse_quantity
+
+
+class _BlockValues(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    D: float = Field(gt=0)
+    L: float = Field(gt=0)
+    lambda1: float = Field(gt=1)
+    lambda2: float | None = Field(default=None, gt=1)
+    stretch_product: float = Field(gt=1)
+    E_NiTi: float = Field(gt=0)
+    A_lambda1: float = Field(gt=0)
+    A_lambda2: float = Field(gt=0)
+    t0: float = Field(gt=0)
+    w0: float | None = Field(default=None, gt=0)
+    h_c: float = Field(gt=0)
+    h: float = Field(ge=0)
+    L_rigid: float = Field(ge=0)
+    d_cap: float = Field(gt=0)
+    block_mass: float = Field(ge=0)
+    eps_r: float = Field(gt=0)
+    E_breakdown: float = Field(gt=0)
+
+
+def pydantic_to_input_error(exc: ValidationError, prefix: str = "") -> InputError:
+    err = exc.errors()[0]
+    loc = ".".join(str(x) for x in err.get("loc", ())) or "input"
+    msg = err.get("msg", "invalid")
+    got = err.get("input")
+    if isinstance(got, int | float | str):
+        msg = f"{msg} (got {got!r})"
+    return InputError(f"{prefix}{loc}", msg)
+
+
+def check_values(values: dict[str, float], where: str = "") -> dict[str, float]:
+    """Validate named SI values (defaults filled in); return only what was given plus derived checks."""
+    merged: dict[str, Any] = {**PAPER_DEFAULTS, **values}
+    try:
+        v = _BlockValues(**merged)
+    except ValidationError as exc:
+        raise pydantic_to_input_error(exc, where) from None
+    lam2 = v.lambda2 if v.lambda2 is not None else v.stretch_product / v.lambda1
+    if lam2 <= 1:
+        raise InputError(
+            f"{where}lambda2", f"stretch_product/lambda1 = {lam2:.4g} must be > 1 (lambda1 < stretch_product)"
+        )
+    for name, pre in (("lambda1", v.A_lambda1 * v.lambda1), ("lambda2", v.A_lambda2 * lam2)):
+        if pre <= 1:
+            raise InputError(
+                f"{where}{name}", f"effective pre-stretch A*{name} = {pre:.4g} must be > 1 (a film in compression)"
+            )
+    return values
+
+
+def parse_overrides(sets: dict[str, str], allowed: dict[str, tuple[str, str]] | None = None) -> dict[str, float]:
+    """``{"t0": "50um"}`` -> ``{"t0": 5e-5}``, refusing names that are not block parameters."""
+    allowed = BLOCK_PARAMETERS if allowed is None else allowed
+    out: dict[str, float] = {}
+    for name, text in sets.items():
+        if name not in allowed:
+            raise InputError(f"--set {name}", f"unknown parameter; allowed: {', '.join(sorted(allowed))}")
+        dim = allowed[name][0]
+        out[name] = parse_quantity(text, dim, f"--set {name}")
+    return out
+
+
+def parse_load(text: str, field: str = "--load") -> float:
+    """A tip load typed as a mass ("3 g": its weight) or a force ("0.03 N"); returns newtons, ≥ 0."""
+    from softbot.components.dea_block import G
+
+    try:
+        value = parse_quantity(text, "mass", field) * G
+    except InputError:
+        try:
+            value = parse_quantity(text, "force", field)
+        except InputError:
+            raise InputError(field, f"cannot read {text!r} as a mass (e.g. '3 g') or a force (e.g. '0.03 N')") from None
+    if value < 0:
+        raise InputError(field, f"must be >= 0, got {text!r}")
+    return value
