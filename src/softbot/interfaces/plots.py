@@ -86,3 +86,63 @@ def centreline(chain: Any, theta: np.ndarray, n: int = 20) -> np.ndarray:
             pts.append(start + np.asarray(frames[m]) @ np.asarray(local))
         start = np.asarray(tips[m])
     return np.array(pts)
+
+
+def plot_grasp(path: str, g: Any, r: Any) -> None:
+    """Finger shapes against the object, and grasp force vs voltage with F_req."""
+    from softbot.models.gripper import finger_frame
+
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.4))
+    R = finger_frame(g.base_angle)
+    ks = np.unique(np.linspace(0, len(r.voltage) - 1, 5).astype(int))
+    for k in ks:
+        if not np.all(np.isfinite(r.theta[k])):
+            continue
+        pts = centreline(g.finger, r.theta[k]) @ R.T
+        (ln,) = a0.plot(g.base_x + pts[:, 0], pts[:, 2], label=f"{r.voltage[k] / 1e3:.2g} kV")
+        a0.plot(-(g.base_x + pts[:, 0]), pts[:, 2], color=ln.get_color())
+    w = g.object_half_width
+    a0.axvspan(-w, w, color="0.85", label="object")
+    a0.set_aspect("equal", adjustable="datalim")
+    a0.set_xlabel("X (m)")
+    a0.set_ylabel("Z (m)")
+    a0.legend(fontsize=7)
+    a0.grid(alpha=0.3)
+    a1.plot(r.voltage / 1e3, r.normal_force, label="grasp force per finger")
+    a1.axhline(r.required_force, color="r", ls="--", label="F_req = W/(N_f mu)")
+    if r.touch_voltage is not None:
+        a1.axvline(r.touch_voltage / 1e3, color="0.5", ls=":", label="touch")
+    a1.set_xlabel("voltage (kV)")
+    a1.set_ylabel("force (N)")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3)
+    atomic_savefig(fig, path)
+    plt.close(fig)
+
+
+def plot_residuals(path: str, meas: Any, c: Any) -> None:
+    """Model vs measured angle, and residual vs voltage coloured by design."""
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.2))
+    y = np.degrees(meas.theta)
+    m = np.degrees(c.theta_model)
+    keys = np.round(np.c_[meas.D * 1e6, meas.L * 1e6, meas.lambda1 * 100]).astype(int)
+    designs, idx = np.unique(keys, axis=0, return_inverse=True)
+    for i, d in enumerate(designs):
+        sel = idx.ravel() == i
+        lab = f"D={d[0] / 1e3:g} L={d[1] / 1e3:g} l1={d[2] / 100:g}"
+        a0.plot(y[sel], m[sel], ".", label=lab)
+        a1.plot(meas.voltage[sel] / 1e3, m[sel] - y[sel], ".", label=lab)
+    lim = [np.nanmin([y.min(), m.min()]), np.nanmax([y.max(), m.max()])]
+    a0.plot(lim, lim, "k--", lw=0.8)
+    a0.set_xlabel("measured angle (deg)")
+    a0.set_ylabel("model angle (deg)")
+    a1.axhline(0, color="k", lw=0.8)
+    a1.set_xlabel("voltage (kV)")
+    a1.set_ylabel("model - measured (deg)")
+    for a in (a0, a1):
+        a.grid(alpha=0.3)
+    a1.legend(fontsize=6, ncol=2)
+    fig.suptitle(f"calibration ({c.method}): MAPE {c.mape_percent:.3g} %, max {c.max_abs_error_deg:.3g} deg",
+                 fontsize=10)
+    atomic_savefig(fig, path)
+    plt.close(fig)

@@ -9,7 +9,6 @@ chain with all φ = 0 is planar and bends toward +X.
 
 from __future__ import annotations
 
-import jax
 import jax.numpy as jnp
 from jax import Array
 
@@ -52,15 +51,16 @@ def chain_points(
     ``length`` is the per-block centreline length D_m(θ_m). ``base_rotation`` orients the first block
     (identity: the chain starts along +Z).
     """
-    R0 = jnp.eye(3) if base_rotation is None else base_rotation
-
-    def step(carry: tuple[Array, Array], block: tuple[Array, Array, Array]):
-        R, P = carry
-        th, ph, Dm = block
-        tip = P + R @ arc_point(Dm, th, ph, 1.0)
-        mid = P + R @ arc_point(Dm, th, ph, 0.5)
-        R_next = R @ rot_z(ph) @ rot_y(th)
-        return (R_next, tip), (tip, mid, R)
-
-    _, (tips, mids, frames) = jax.lax.scan(step, (R0, jnp.zeros(3)), (theta, phi, length))
-    return tips, mids, frames
+    # unrolled: chains are short, and an unrolled loop compiles and differentiates (twice, for
+    # Hessians) much faster than a lax.scan
+    R = jnp.eye(3) if base_rotation is None else base_rotation
+    P = jnp.zeros(3)
+    tips, mids, frames = [], [], []
+    for m in range(theta.shape[0]):
+        th, ph, Dm = theta[m], phi[m], length[m]
+        frames.append(R)
+        mids.append(P + R @ arc_point(Dm, th, ph, 0.5))
+        P = P + R @ arc_point(Dm, th, ph, 1.0)
+        tips.append(P)
+        R = R @ rot_z(ph) @ rot_y(th)
+    return jnp.stack(tips), jnp.stack(mids), jnp.stack(frames)

@@ -18,6 +18,8 @@ COMMANDS: list[str] = [
     "block",
     "chain",
     "table",
+    "grasp",
+    "calibrate",
     "reproduce",
     "demo",
 ]

@@ -1,0 +1,75 @@
+"""``softbot calibrate DATA.csv --fit NAME[,NAME...]``: fit block parameters to measured angles."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from softbot.errors import InputError
+from softbot.interfaces.cli.blockopts import overrides
+from softbot.interfaces.cli.common import (
+    add_output_options,
+    add_set_option,
+    check_png_path,
+    print_json,
+    print_table,
+)
+from softbot.interfaces.measurements import read_measurements
+from softbot.studies.calibrate import FITTABLE, calibrate
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "calibrate",
+        help="fit block parameters to a CSV of measured bending angles",
+        description="CSV header: 'D [mm],L [mm],lambda1,voltage [kV],load [g],theta [deg]' (any pint unit in "
+        "the brackets; load may be a mass or a force), optionally further block-parameter columns such as "
+        f"lambda2. Fittable: {', '.join(FITTABLE)}.",
+    )
+    p.add_argument("data", metavar="DATA.csv")
+    p.add_argument("--fit", required=True, help="parameters to fit, e.g. E_NiTi,A_lambda1,A_lambda2")
+    p.add_argument("--method", choices=["lsq", "pso"], default="lsq", help="least squares (default) or particle swarm")
+    p.add_argument("--seed", type=int, default=0, help="PSO seed (default 0)")
+    add_set_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    names = [n.strip() for n in args.fit.split(",")]
+    if any(not n for n in names):
+        raise InputError("--fit", f"{args.fit!r} must be a comma-separated list of parameter names")
+    for n in names:
+        if n not in FITTABLE:
+            raise InputError("--fit", f"cannot fit {n!r}; fittable: {', '.join(FITTABLE)}")
+    fixed = overrides(args)
+    meas = read_measurements(args.data)
+    c = calibrate(meas, names, fixed, method=args.method, seed=args.seed)
+    if args.plot:
+        from softbot.interfaces.plots import plot_residuals
+
+        plot_residuals(args.plot, meas, c)
+    out = {
+        "method": c.method,
+        "converged": c.converged,
+        "message": c.message,
+        "n_points": len(meas),
+        "start": c.start,
+        "fitted": c.fitted,
+        "stderr": c.stderr,
+        "mape_percent": c.mape_percent,
+        "max_abs_error_deg": c.max_abs_error_deg,
+    }
+    if args.json:
+        print_json(out)
+        return 0
+    print_table(["parameter", "start (SI)", "fitted (SI)", "std. error (SI)"],
+                [[k, c.start[k], c.fitted[k], c.stderr[k]] for k in c.names],
+                title=f"calibration ({c.method}) on {len(meas)} points")
+    print(f"mean absolute error {c.mape_percent:.3g} % (the paper reports 7.34 % on its data), "
+          f"max {c.max_abs_error_deg:.3g} deg; {'converged' if c.converged else 'NOT converged'}: {c.message}")
+    if not np.isfinite(list(c.stderr.values())).all():
+        print("warning: the Jacobian is rank-deficient: some parameters are not identifiable from these data")
+    return 0

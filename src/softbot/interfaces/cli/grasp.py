@@ -1,0 +1,128 @@
+"""``softbot grasp``: grasp force of identical fingers made of chains of blocks (paper Section 4.3)."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from softbot.analyses.grasp import auto_base_x, grasp
+from softbot.components.dea_block import G, make_block
+from softbot.errors import InputError
+from softbot.interfaces.cli.blockopts import overrides, parse_voltages
+from softbot.interfaces.cli.common import (
+    add_output_options,
+    add_set_option,
+    check_png_path,
+    print_json,
+    print_table,
+)
+from softbot.models.block_inputs import check_values
+from softbot.models.designs import design, parse_ids
+from softbot.models.gripper import Gripper, make_finger
+from softbot.units import parse_quantity
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "grasp",
+        help="grasp force of identical chain fingers on an object",
+        description="Fingers hang from a palm, tilted inward by --base-angle, bases --base-gap apart; the "
+        "voltage is ramped until the tips touch the object's faces, then the tips stick and the grasp "
+        "force is solved at each higher voltage. Defaults: the paper's demonstration (two fingers of two "
+        "ID-36 blocks, 8 g object).",
+    )
+    p.add_argument("--ids", default="36,36", help="design IDs of one finger, base to tip (default 36,36)")
+    p.add_argument("--fingers", type=int, default=2, help="number of fingers N_f sharing the weight (default 2)")
+    p.add_argument("--object-mass", default="8g", help="object mass (default 8g)")
+    p.add_argument("--object-width", default="20mm", help="object width between the faces (default 20mm)")
+    p.add_argument("--friction", default="0.5", help="fingertip-object friction coefficient (default 0.5)")
+    p.add_argument("--base-angle", default="45deg", help="inward tilt of the finger bases (default 45deg)")
+    p.add_argument("--base-gap", default="auto", help="distance between finger bases, or auto (face at mid-stroke)")
+    p.add_argument("--voltage", default="0:2.8:0.05kV", help="voltage ramp (default 0:2.8:0.05kV)")
+    add_set_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def build_gripper(args: argparse.Namespace, v_max: float) -> Gripper:
+    ids = parse_ids(args.ids)
+    if len(ids) < 2:
+        raise InputError("--ids", "a finger needs at least two blocks (its tip sticks to the object)")
+    if args.fingers < 1:
+        raise InputError("--fingers", f"must be >= 1, got {args.fingers}")
+    sets = overrides(args)
+    blocks = []
+    for i in ids:
+        D, L, lam = design(i)
+        blocks.append(make_block(check_values({"D": D, "L": L, "lambda1": lam, **sets}, where=f"block {i}: ")))
+    beta = parse_quantity(args.base_angle, "angle", "--base-angle")
+    if not 0 <= beta < np.pi / 2:
+        raise InputError("--base-angle", f"must be in [0, 90) deg, got {args.base_angle!r}")
+    mass = parse_quantity(args.object_mass, "mass", "--object-mass")
+    width = parse_quantity(args.object_width, "length", "--object-width")
+    mu = parse_quantity(args.friction, "dimensionless", "--friction")
+    if mass <= 0:
+        raise InputError("--object-mass", f"must be > 0, got {args.object_mass!r}")
+    if width <= 0:
+        raise InputError("--object-width", f"must be > 0, got {args.object_width!r}")
+    if mu <= 0:
+        raise InputError("--friction", f"must be > 0, got {args.friction!r}")
+    finger = make_finger(blocks, beta)
+    if args.base_gap == "auto":
+        try:
+            base_x = auto_base_x(finger, beta, v_max, width / 2)
+        except ValueError as exc:
+            raise InputError("--base-gap auto", str(exc)) from None
+    else:
+        base_x = parse_quantity(args.base_gap, "length", "--base-gap") / 2
+        if base_x <= 0:
+            raise InputError("--base-gap", f"must be > 0, got {args.base_gap!r}")
+    return Gripper(finger=finger, n_fingers=args.fingers, base_angle=beta, base_x=base_x,
+                   object_half_width=width / 2, object_mass=mass, friction=mu)
+
+
+def run(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    voltages = parse_voltages(args.voltage)
+    g = build_gripper(args, float(voltages[-1]))
+    r = grasp(g, voltages)
+    out = {
+        "model": "two-finger grasp (Atia et al. 2024, Section 4.3), sticking fingertip contact",
+        "method": r.method,
+        "converged": r.converged,
+        "stable": r.converged,
+        "base_gap_mm": 2e3 * g.base_x,
+        "base_angle_deg": float(np.degrees(g.base_angle)),
+        "touch_voltage_kV": None if r.touch_voltage is None else r.touch_voltage / 1e3,
+        "instability_voltage_kV": None,
+        "voltage_kV": r.voltage / 1e3,
+        "theta_deg": np.degrees(r.theta),
+        "tip_position_mm": r.tip * 1e3,
+        "in_contact": r.in_contact,
+        "grasp_force_curve_N": r.normal_force,
+        "tangential_force_N": r.tangential_force,
+        "grasp_force_N": r.grasp_force,
+        "required_force_N": r.required_force,
+        "reaches_required": r.reaches_required,
+        "separated": r.separated,
+    }
+    if args.plot:
+        from softbot.interfaces.plots import plot_grasp
+
+        plot_grasp(args.plot, g, r)
+    if args.json:
+        print_json(out)
+        return 0
+    step = max(1, len(r.voltage) // 15)
+    rows = [[r.voltage[k] / 1e3, *np.degrees(r.theta[k]), r.tip[k, 0] * 1e3, r.in_contact[k], r.normal_force[k]]
+            for k in range(0, len(r.voltage), step)]
+    print_table(["voltage kV", *[f"theta{j + 1} deg" for j in range(r.theta.shape[1])], "tip X mm", "contact",
+                 "grasp force N"], rows, title="grasp (one finger; the others mirror it)")
+    tv = "never" if r.touch_voltage is None else f"{r.touch_voltage / 1e3:.4g} kV"
+    print(f"fingertips touch at {tv}; grasp force {r.grasp_force:.4g} N per finger at {r.voltage[-1] / 1e3:g} kV;"
+          f" required {r.required_force:.4g} N ({g.object_mass * 1e3:g} g, {g.n_fingers} fingers,"
+          f" mu={g.friction:g}) -> {'holds' if r.reaches_required else 'does NOT hold'}")
+    if not r.converged:
+        print("warning: some constrained solves did not converge")
+    return 0

@@ -1,0 +1,178 @@
+"""Fitting named block parameters to measured bending angles.
+
+``lsq``  Levenberg–Marquardt / trust-region least squares (SciPy) on the angle residuals, with the exact
+         Jacobian through the equilibrium by implicit differentiation: at θ*(p), ∂U/∂θ = 0, so
+         dθ*/dp = −(∂²U/∂θ²)⁻¹ ∂²U/∂θ∂p. It is obtained with autodiff from one Newton correction
+         θ̂ = θ* − g(θ*, p)/H with θ* and H held constant, exact at the converged θ*.
+``pso``  the paper's particle-swarm optimisation (seeded: the same seed gives the same answer).
+
+Parameters are optimised relative to their starting values (x = p / p_start) for conditioning.
+Standard errors come from s² (JᵀJ)⁻¹ at the optimum, s² = SSR / (n − k).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from scipy.optimize import least_squares
+
+from softbot.analyses.equilibrium import Newton
+from softbot.components import dea_block as blk
+from softbot.errors import InputError
+from softbot.interfaces.measurements import Measurements
+from softbot.models import single_block as sb
+
+FITTABLE = tuple(k for k in blk.BLOCK_PARAMETERS if k not in ("D", "L", "lambda1"))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    names: tuple[str, ...]
+    start: dict[str, float]
+    fitted: dict[str, float]
+    stderr: dict[str, float]
+    theta_model: np.ndarray  # rad, per row
+    residual: np.ndarray  # rad, model − measured
+    mape_percent: float
+    max_abs_error_deg: float
+    method: str
+    converged: bool
+    iterations: int
+    message: str
+
+
+def _row_values(meas: Measurements, fixed: dict[str, float], names: tuple[str, ...], x: jnp.ndarray,
+                start: np.ndarray) -> dict[str, jnp.ndarray]:
+    n = len(meas)
+    vals: dict[str, jnp.ndarray] = {k: jnp.full(n, v) for k, v in fixed.items()}
+    vals.update({k: jnp.asarray(v) for k, v in meas.extra.items()})
+    vals.update({"D": jnp.asarray(meas.D), "L": jnp.asarray(meas.L), "lambda1": jnp.asarray(meas.lambda1)})
+    for i, k in enumerate(names):
+        vals[k] = jnp.full(n, x[i] * start[i])
+    return vals
+
+
+def make_predictor(meas: Measurements, fixed: dict[str, float], names: tuple[str, ...], start: np.ndarray):
+    """θ_model(x) for every row, differentiable in x by implicit differentiation; and its Jacobian."""
+    V = jnp.asarray(meas.voltage)
+    W = jnp.asarray(meas.load)
+    solver = Newton(max_iter=60)
+    energy_grad = jax.grad(sb.energy)
+
+    def params(x: jnp.ndarray) -> blk.BlockParams:
+        vals = _row_values(meas, fixed, names, x, start)
+        return jax.vmap(lambda d: blk.make_block(d))(vals)
+
+    def solve(x: jnp.ndarray):
+        p = params(x)
+        return jax.vmap(lambda pp, v, w: solver.minimize(sb.energy, jnp.asarray(0.0), (v, w, pp)))(p, V, W)
+
+    def predict(x: jnp.ndarray) -> jnp.ndarray:
+        r = solve(jax.lax.stop_gradient(x))
+        th = jax.lax.stop_gradient(r.x)
+        p = params(x)
+        g = jax.vmap(energy_grad)(th, V, W, p)
+        H = jax.lax.stop_gradient(jax.vmap(jax.grad(energy_grad))(th, V, W, p))
+        return th - g / H
+
+    status = jax.jit(lambda x: (lambda r: (r.converged & r.stable))(solve(x)))
+    return jax.jit(predict), jax.jit(jax.jacfwd(predict)), status
+
+
+def calibrate(
+    meas: Measurements,
+    names: list[str],
+    fixed: dict[str, float] | None = None,
+    method: str = "lsq",
+    seed: int = 0,
+    bounds: tuple[float, float] = (0.5, 1.5),
+    particles: int = 24,
+    pso_iters: int = 60,
+) -> Calibration:
+    fixed = dict(fixed or {})
+    for k in names:
+        if k not in FITTABLE:
+            raise InputError("--fit", f"cannot fit {k!r}; fittable: {', '.join(FITTABLE)}")
+        if k in meas.extra:
+            raise InputError("--fit", f"{k!r} is a column of the data; it cannot also be fitted")
+    if len(set(names)) != len(names):
+        raise InputError("--fit", "a parameter is named twice")
+    if len(meas) <= len(names):
+        raise InputError("DATA", f"{len(meas)} rows cannot determine {len(names)} parameters")
+    start = np.array([fixed.pop(k, blk.PAPER_DEFAULTS.get(k, np.nan)) for k in names], dtype=float)
+    if np.any(~np.isfinite(start)) or np.any(start == 0):
+        bad = [k for k, s in zip(names, start, strict=True) if not np.isfinite(s) or s == 0]
+        raise InputError("--fit", f"{', '.join(bad)} has no non-zero starting value; give one with --set")
+    tnames = tuple(names)
+    predict, jac, status = make_predictor(meas, fixed, tnames, start)
+    y = meas.theta
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        return np.asarray(predict(jnp.asarray(x))) - y
+
+    def jac_np(x: np.ndarray) -> np.ndarray:
+        return np.asarray(jac(jnp.asarray(x)))
+
+    x0 = np.ones(len(names))
+    if method == "lsq":
+        sol = least_squares(resid, x0, jac=jac_np, method="trf", x_scale="jac", xtol=1e-12, ftol=1e-14, gtol=1e-12)
+        x, ok, nit, msg = sol.x, bool(sol.success), int(sol.nfev), str(sol.message)
+    elif method == "pso":
+        x, nit = _pso(lambda x: float(np.sum(resid(x) ** 2)), len(names), bounds, seed, particles, pso_iters)
+        ok, msg = True, f"particle swarm: {particles} particles x {pso_iters} iterations, seed {seed}"
+    else:
+        raise InputError("--method", f"{method!r}; allowed: lsq, pso")
+    if not bool(np.all(np.asarray(status(jnp.asarray(x))))):
+        ok = False
+        msg += "; some rows have no converged stable equilibrium at the optimum"
+    r = resid(x)
+    J = jac_np(x)
+    n, k = J.shape
+    dof = max(n - k, 1)
+    s2 = float(r @ r) / dof
+    try:
+        cov = np.linalg.inv(J.T @ J) * s2
+        se = np.sqrt(np.clip(np.diag(cov), 0, None)) * start
+    except np.linalg.LinAlgError:
+        se = np.full(k, np.inf)
+    theta_model = r + y
+    nz = np.abs(y) > 1e-12
+    mape = float(np.mean(np.abs(r[nz] / y[nz])) * 100) if np.any(nz) else float("nan")
+    return Calibration(
+        names=tnames,
+        start=dict(zip(names, start.tolist(), strict=True)),
+        fitted=dict(zip(names, (x * start).tolist(), strict=True)),
+        stderr=dict(zip(names, se.tolist(), strict=True)),
+        theta_model=theta_model,
+        residual=r,
+        mape_percent=mape,
+        max_abs_error_deg=float(np.degrees(np.max(np.abs(r)))),
+        method=method,
+        converged=ok,
+        iterations=nit,
+        message=msg,
+    )
+
+
+def _pso(f, dim: int, bounds: tuple[float, float], seed: int, n: int, iters: int) -> tuple[np.ndarray, int]:
+    """Global-best particle swarm (inertia 0.7, c1 = c2 = 1.5) on x ∈ [lo, hi]^dim; deterministic per seed."""
+    rng = np.random.default_rng(seed)
+    lo, hi = bounds
+    pos = rng.uniform(lo, hi, size=(n, dim))
+    pos[0] = 1.0  # the starting values are one of the particles
+    vel = rng.uniform(-(hi - lo), hi - lo, size=(n, dim)) * 0.1
+    cost = np.array([f(p) for p in pos])
+    best, best_cost = pos.copy(), cost.copy()
+    g = int(np.argmin(cost))
+    for _ in range(iters):
+        r1, r2 = rng.random((n, dim)), rng.random((n, dim))
+        vel = 0.7 * vel + 1.5 * r1 * (best - pos) + 1.5 * r2 * (best[g] - pos)
+        pos = np.clip(pos + vel, lo, hi)
+        cost = np.array([f(p) for p in pos])
+        better = cost < best_cost
+        best[better], best_cost[better] = pos[better], cost[better]
+        g = int(np.argmin(best_cost))
+    return best[g], n * (iters + 1)
