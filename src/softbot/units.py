@@ -61,6 +61,8 @@ def parse_quantity(text: str | float | int, dimension: str, field: str) -> float
         s = str(text).strip()
         if not s:
             raise InputError(field, f"empty; expected a {dimension} such as {_example(dimension)}")
+        if not _NUMBER.match(s):
+            raise InputError(field, f"{s!r} must be a number with a unit, such as {_example(dimension)}")
         try:
             q = _parse(s)
         except Exception:

@@ -1,0 +1,44 @@
+"""The ideal neo-Hookean membrane under equal-biaxial stretch: the textbook pull-in."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from softbot.analyses.bending import sweep_block
+from softbot.analyses.equilibrium import follow
+from softbot.components import dea_block as blk
+from softbot.components.membrane import Membrane, free_energy, voltage_scale
+from softbot.laws.hyperelastic import NeoHookean
+
+
+def test_neo_hookean_pull_in_closed_form():
+    m = Membrane(film=NeoHookean(mu=jnp.asarray(1e5)), t0=jnp.asarray(1e-4), eps_r=jnp.asarray(3.0))
+    vs = float(voltage_scale(m))
+    r = follow(free_energy, 1.0, np.linspace(0.0, 0.8, 33) * vs, (m,))
+    assert r.lost_at is not None
+    assert r.lost_at / vs == pytest.approx(np.sqrt(0.75) * 2 ** (-1 / 3), rel=1e-8)  # 0.68736...
+    assert r.lost_at / vs == pytest.approx(0.687, abs=5e-4)
+    assert float(r.x_at_loss) == pytest.approx(2 ** (1 / 3), rel=1e-6)
+    # below: every point valid and on the rising branch; above: no number is returned
+    below = r.s < r.lost_at
+    assert r.valid[below].all() and not r.valid[~below].any()
+    assert np.all(np.isnan(r.x[~below]))
+    assert np.all(np.diff(r.x[below]) > 0)
+
+
+def test_block_with_soft_neo_hookean_film_reports_instability_and_no_angle_past_it():
+    # a neo-Hookean film on soft rods: the Maxwell stress eventually out-stiffens the film and rods
+    film = NeoHookean(mu=jnp.asarray(3e4))
+    p = blk.make_block({"D": 0.31e-3, "L": 15e-3, "lambda1": 1.8, "t0": 30e-6}, film=film)
+    r = sweep_block(p, np.linspace(0, 6e3, 25), 0.0)
+    assert r.instability_voltage is not None and 0 < r.instability_voltage < 6e3
+    past = r.voltage > r.instability_voltage
+    assert past.any() and np.all(np.isnan(r.theta[past])) and not r.valid[past].any()
+    # at the reported voltage the last equilibrium is a fold: U'' = 0 there (to solver precision)
+    from softbot.models import single_block as sb
+
+    theta_c = r.theta[~past][-1]
+    h_last = float(jax.grad(jax.grad(sb.energy))(jnp.asarray(theta_c), r.voltage[~past][-1], 0.0, p))
+    h0 = float(jax.grad(jax.grad(sb.energy))(jnp.asarray(r.theta[0]), 0.0, 0.0, p))
+    assert 0 < h_last < h0

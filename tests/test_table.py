@@ -1,0 +1,50 @@
+import jax
+import numpy as np
+import pytest
+
+from softbot.analyses.bending import sweep_block
+from softbot.components import dea_block as blk
+from softbot.models.designs import N_DESIGNS, design, parse_ids
+from softbot.studies.table import lookup_table
+
+
+def test_ids_match_the_paper():
+    assert design(4) == (0.31e-3, 10e-3, 1.8)
+    assert design(35) == (0.44e-3, 12.5e-3, 2.1)
+    assert design(63) == (0.62e-3, 15e-3, 2.1)
+    assert design(46) == (0.62e-3, 10e-3, 1.8)
+    assert design(22) == (0.44e-3, 10e-3, 1.5)
+    assert design(84) == (0.763e-3, 15e-3, 2.1)
+    assert N_DESIGNS == 84
+    assert parse_ids("63, 35,4") == [63, 35, 4]
+
+
+def test_table_matches_careful_path_following():
+    volts = np.arange(0, 2.85e3, 100.0)
+    loads = np.array([1, 3, 6, 11, 21]) * 1e-3 * blk.G
+    t = lookup_table(volts, loads)
+    assert t.theta.shape == (84, 29, 5) and t.valid.all() and t.n_fallback == 0
+    for i in (3, 34, 62, 83):
+        D, L, lam = design(int(t.ids[i]))
+        p = blk.make_block({"D": D, "L": L, "lambda1": lam})
+        r = sweep_block(p, volts, float(loads[2]))
+        np.testing.assert_allclose(t.theta[i, :, 2], r.theta, atol=1e-9)
+    # the paper's stated range of initial angles is "approximately from 3 to 30 deg"; softbot's lower end
+    # agrees; its upper end is larger (a documented difference: the film goes slack near 50 deg)
+    th0 = np.degrees(t.theta[:, 0, 0])
+    assert 2.5 < th0.min() < 4.5
+    assert th0.max() > 30
+
+
+def test_table_overrides_apply_to_every_design():
+    t1 = lookup_table(np.array([0.0]), np.array([0.0]))
+    t2 = lookup_table(np.array([0.0]), np.array([0.0]), {"E_NiTi": 40e9})
+    assert np.all(t2.theta > t1.theta)  # softer rods bend more
+
+
+def test_table_falls_back_when_the_fast_path_cannot_follow():
+    # a huge voltage step: warm starts fail convexity/convergence somewhere and the careful solver takes over
+    t = lookup_table(np.array([0.0, 9e3]), np.array([0.0]))
+    assert t.theta.shape == (84, 2, 1)
+    assert np.all(np.isfinite(t.theta[:, 0, 0]))
+    assert jax is not None

@@ -1,0 +1,79 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from softbot.errors import InputError
+from softbot.units import parse_quantity, parse_range
+
+
+@pytest.mark.parametrize(
+    "text,dim,expected",
+    [
+        ("0.31 mm", "length", 0.31e-3),
+        ("0.31mm", "length", 0.31e-3),
+        ("2.8 kV", "voltage", 2800.0),
+        ("9 g", "mass", 9e-3),
+        ("30deg", "angle", math.radians(30)),
+        ("50 um", "length", 50e-6),
+        ("50.2353 GPa", "pressure", 50.2353e9),
+        ("80 V/um", "field", 80e6),
+        ("1.5", "dimensionless", 1.5),
+        (1.5, "dimensionless", 1.5),
+    ],
+)
+def test_parse_quantity_to_si(text, dim, expected):
+    assert parse_quantity(text, dim, "x") == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "text,dim",
+    [("3", "length"), (3.0, "length"), ("3 kg", "length"), ("abc", "mass"), ("", "voltage"), ("1 mm", "dimensionless"),
+     ("30", "angle"), ("nan mm", "length"), ("inf V", "voltage"), ("mm", "length")],
+)
+def test_parse_quantity_rejects(text, dim):
+    with pytest.raises(InputError) as e:
+        parse_quantity(text, dim, "field_x")
+    assert str(e.value).startswith("field_x:")
+    assert "\n" not in str(e.value)
+
+
+def test_parse_range_inclusive_and_lists():
+    v = parse_range("0:2.8:0.1kV", "voltage", "--voltage")
+    assert len(v) == 29 and v[0] == 0 and v[-1] == pytest.approx(2800.0)
+    np.testing.assert_allclose(parse_range("1,3,6g", "mass", "--load"), [1e-3, 3e-3, 6e-3])
+    np.testing.assert_allclose(parse_range("1g,3 g,0.006kg", "mass", "--load"), [1e-3, 3e-3, 6e-3])
+    for bad in ["0:1kV", "1:0:0.1kV", "0:1:0kV", "1,,2V", "", "0:1:-1kV"]:
+        with pytest.raises(InputError):
+            parse_range(bad, "voltage", "--voltage")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=25))
+def test_parse_quantity_only_ever_raises_input_error(text):
+    for dim in ("length", "voltage", "dimensionless", "angle"):
+        try:
+            v = parse_quantity(text, dim, "f")
+        except InputError as e:
+            assert "\n" not in str(e)
+        else:
+            assert math.isfinite(v)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet="0123456789.:,-+eEkVmgu ", max_size=20))
+def test_parse_range_only_ever_raises_input_error(text):
+    try:
+        v = parse_range(text, "voltage", "--voltage")
+    except InputError:
+        return
+    assert v.size >= 1 and np.all(np.isfinite(v))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(min_value=1e-6, max_value=1e6, allow_nan=False), st.sampled_from(["mm", "um", "m", "cm", "in"]))
+def test_parse_quantity_roundtrip(x, unit):
+    factor = {"mm": 1e-3, "um": 1e-6, "m": 1.0, "cm": 1e-2, "in": 0.0254}[unit]
+    assert parse_quantity(f"{x!r} {unit}", "length", "f") == pytest.approx(x * factor, rel=1e-12)
