@@ -15,7 +15,9 @@ def test_units_in_headers_are_honoured():
     assert m.D[0] == pytest.approx(0.31e-3) and m.L[0] == pytest.approx(0.01)
     assert m.voltage[0] == pytest.approx(2800) and m.load[0] == pytest.approx(3e-3 * G)
     assert m.theta[0] == pytest.approx(np.radians(20))
-    m2 = parse_measurements("D [um],L [cm],lambda1,voltage [V],load [N],theta [rad],lambda2\n310,1,1.8,2800,0.1,0.3,1.4\n")
+    m2 = parse_measurements(
+        "D [um],L [cm],lambda1,voltage [V],load [N],theta [rad],lambda2\n310,1,1.8,2800,0.1,0.3,1.4\n"
+    )
     assert m2.D[0] == pytest.approx(0.31e-3) and m2.L[0] == pytest.approx(0.01) and m2.load[0] == pytest.approx(0.1)
     assert m2.extra["lambda2"][0] == pytest.approx(1.4)
 

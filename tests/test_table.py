@@ -1,6 +1,5 @@
 import jax
 import numpy as np
-import pytest
 
 from softbot.analyses.bending import sweep_block
 from softbot.components import dea_block as blk

@@ -14,7 +14,7 @@ import pint
 
 from softbot.errors import InputError
 
-ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+ureg: pint.UnitRegistry = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 Q_ = ureg.Quantity
 
 # Dimension names people use for fields, mapped to the SI unit softbot stores.

@@ -17,6 +17,7 @@ wrinkle, where the energy model no longer holds).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -30,10 +31,16 @@ from softbot.models import single_block as sb
 
 
 def solve_block(
-    p: blk.BlockParams, voltage: Array, load: Array, solver: Solver | None = None, theta0: Array = 0.0
+    p: blk.BlockParams, voltage: Array, load: Array, solver: Solver | None = None, theta0: Array | float = 0.0
 ) -> Equilibrium:
-    """Equilibrium angle of one block (rad); ``load`` is a tip weight in N."""
-    return minimize(sb.energy, jnp.asarray(theta0, dtype=float), (voltage, load, p), solver or FixedNewton())
+    """Equilibrium angle of one block (rad); ``load`` is a tip weight in N. Jitted; vmap-able."""
+    return _solve_block(p, jnp.asarray(voltage, dtype=float), jnp.asarray(load, dtype=float),
+                        jnp.asarray(theta0, dtype=float), solver or FixedNewton())
+
+
+@partial(jax.jit, static_argnames=("solver",))
+def _solve_block(p: blk.BlockParams, voltage: Array, load: Array, theta0: Array, solver: Solver) -> Equilibrium:
+    return minimize(sb.energy, theta0, (voltage, load, p), solver)
 
 
 def solve_chain(
@@ -44,10 +51,17 @@ def solve_chain(
     solver: Solver | None = None,
     theta0: Array | None = None,
 ) -> Equilibrium:
+    """Equilibrium angles of a chain (rad) from ``theta0`` (default straight). Jitted per chain length."""
     m = chain.phi.shape[0]
     x0 = jnp.zeros(m) if theta0 is None else jnp.asarray(theta0, dtype=float)
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
-    return minimize(ch.energy, x0, (voltage, load, f, chain), solver or Newton())
+    return _solve_chain(chain, jnp.asarray(voltage, dtype=float), jnp.asarray(load, dtype=float), f, x0,
+                        solver or Newton())
+
+
+@partial(jax.jit, static_argnames=("solver",))
+def _solve_chain(chain: ch.Chain, voltage: Array, load: Array, force: Array, x0: Array, solver: Solver) -> Equilibrium:
+    return minimize(ch.energy, x0, (voltage, load, force, chain), solver)
 
 
 @dataclass(frozen=True)

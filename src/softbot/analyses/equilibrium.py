@@ -92,10 +92,10 @@ class FixedNewton:
     require_convex: bool = False
 
     def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
-        x = jnp.asarray(x0, dtype=float)
-        step = jnp.asarray(jnp.inf)
-        convex = jnp.asarray(True)
-        for _ in range(self.iters):
+        x0 = jnp.asarray(x0, dtype=float)
+
+        def body(_: int, s: tuple) -> tuple:
+            x, _step, convex = s
             g, H = _derivs(f, x, args)
             if self.require_convex:
                 convex = convex & (_min_eig(H) > 0)
@@ -105,8 +105,12 @@ class FixedNewton:
                 d = -jnp.linalg.solve(H, g)
                 d = jnp.where(jnp.dot(d, g) < 0, d, -g / jnp.max(jnp.abs(jnp.diag(H))))
             d = _cap(d, self.max_step)
-            x = x + d
-            step = jnp.max(jnp.abs(d))
+            return x + d, jnp.max(jnp.abs(d)), convex
+
+        # scalar problems unroll (small graphs, faster batched); vector ones loop (fast compiles)
+        x, step, convex = jax.lax.fori_loop(
+            0, self.iters, body, (x0, jnp.asarray(jnp.inf), jnp.asarray(True)), unroll=x0.ndim == 0
+        )
         res = _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
         if self.require_convex:
             res = Equilibrium(

@@ -57,7 +57,9 @@ def parse_measurements(text: str, name: str = "DATA") -> Measurements:
     rows = list(csv.reader(io.StringIO(text)))
     rows = [r for r in rows if any(c.strip() for c in r)]
     if not rows:
-        raise InputError(name, "empty file; expected a header row such as 'D [mm],L [mm],lambda1,voltage [kV],load [g],theta [deg]'")
+        raise InputError(
+            name, "empty file; expected a header row such as 'D [mm],L [mm],lambda1,voltage [kV],load [g],theta [deg]'"
+        )
     header = rows[0]
     cols: dict[str, tuple[int, float]] = {}
     for j, h in enumerate(header):

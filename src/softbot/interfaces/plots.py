@@ -98,14 +98,14 @@ def plot_grasp(path: str, g: Any, r: Any) -> None:
     for k in ks:
         if not np.all(np.isfinite(r.theta[k])):
             continue
-        pts = centreline(g.finger, r.theta[k]) @ R.T
-        (ln,) = a0.plot(g.base_x + pts[:, 0], pts[:, 2], label=f"{r.voltage[k] / 1e3:.2g} kV")
-        a0.plot(-(g.base_x + pts[:, 0]), pts[:, 2], color=ln.get_color())
-    w = g.object_half_width
+        pts = centreline(g.finger, r.theta[k]) @ R.T * 1e3
+        (ln,) = a0.plot(g.base_x * 1e3 + pts[:, 0], pts[:, 2], label=f"{r.voltage[k] / 1e3:.2g} kV")
+        a0.plot(-(g.base_x * 1e3 + pts[:, 0]), pts[:, 2], color=ln.get_color())
+    w = g.object_half_width * 1e3
     a0.axvspan(-w, w, color="0.85", label="object")
     a0.set_aspect("equal", adjustable="datalim")
-    a0.set_xlabel("X (m)")
-    a0.set_ylabel("Z (m)")
+    a0.set_xlabel("X (mm)")
+    a0.set_ylabel("Z (mm)")
     a0.legend(fontsize=7)
     a0.grid(alpha=0.3)
     a1.plot(r.voltage / 1e3, r.normal_force, label="grasp force per finger")

@@ -14,8 +14,14 @@ from jax import Array
 
 
 def _sinc(x: Array) -> Array:
-    """sin(x)/x with every derivative finite at 0 (jnp.sinc is sin(πx)/(πx))."""
-    return jnp.sinc(x / jnp.pi)
+    """sin(x)/x, with a Taylor branch near 0 so that first and second derivatives are exact there.
+
+    (jnp.sinc's custom derivative rule makes Hessians of long chains slow to compile.)
+    """
+    small = jnp.abs(x) < 1e-3
+    xs = jnp.where(small, 1.0, x)
+    x2 = x * x
+    return jnp.where(small, 1.0 - x2 / 6.0 + x2 * x2 / 120.0, jnp.sin(xs) / xs)
 
 
 def arc_point(length: Array, theta: Array, phi: Array, s: Array | float = 1.0) -> Array:

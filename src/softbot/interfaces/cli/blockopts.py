@@ -35,7 +35,9 @@ def parse_loads(text: str, field: str = "--load") -> np.ndarray:
         try:
             vals = parse_range(text, "force", field)
         except InputError:
-            raise InputError(field, f"cannot read {text!r} as masses (e.g. '3g', '1,3,6g') or forces ('0.03N')") from None
+            raise InputError(
+                field, f"cannot read {text!r} as masses (e.g. '3g', '1,3,6g') or forces ('0.03N')"
+            ) from None
     if np.any(vals < 0):
         raise InputError(field, f"loads must be >= 0, got {text!r}")
     return vals

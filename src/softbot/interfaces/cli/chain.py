@@ -106,5 +106,5 @@ def run(args: argparse.Namespace) -> int:
         rows,
         title=f"chain {','.join(map(str, ids))} (base to tip)",
     )
-    _print_notes(r.instability_voltage, r.above_breakdown.any(axis=1), r.slack.any(axis=1))
+    _print_notes(r.instability_voltage, np.asarray(r.above_breakdown.any(axis=1)), np.asarray(r.slack.any(axis=1)))
     return 0

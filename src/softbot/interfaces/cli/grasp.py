@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 
 from softbot.analyses.grasp import auto_base_x, grasp
-from softbot.components.dea_block import G, make_block
+from softbot.components.dea_block import make_block
 from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides, parse_voltages
 from softbot.interfaces.cli.common import (
