@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from softbot.analyses.equilibrium import Equilibrium, FixedNewton, Newton, Solver, follow, minimize
+from softbot.analyses.equilibrium import Equilibrium, FixedNewton, Newton, Solver, batched, follow, minimize
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models import single_block as sb
@@ -85,14 +85,6 @@ class BendResult:
         return self.converged & self.stable
 
 
-def _block_energy_path(theta: Array, voltage: Array, load: Array, p: blk.BlockParams) -> Array:
-    return sb.energy(theta, voltage, load, p)
-
-
-def _chain_energy_path(theta: Array, voltage: Array, load: Array, force: Array, c: ch.Chain) -> Array:
-    return ch.energy(theta, voltage, load, force, c)
-
-
 def film_flags(theta: Array, voltage: Array, p: blk.BlockParams) -> tuple[Array, Array, Array]:
     """Field in the film, whether it exceeds breakdown, whether the film is slack — one block."""
     E = blk.field_in_film(theta, voltage, p)
@@ -106,7 +98,7 @@ _chain_points = jax.jit(ch.points)
 
 
 def sweep_block(p: blk.BlockParams, voltages: np.ndarray, load: float) -> BendResult:
-    path = follow(_block_energy_path, 0.0, np.asarray(voltages, dtype=float), (jnp.asarray(load), p))
+    path = follow(sb.energy, 0.0, np.asarray(voltages, dtype=float), (jnp.asarray(load), p))
     th = np.where(path.valid, path.x, np.nan)
     E, bd, sl = _block_flags(jnp.asarray(np.nan_to_num(th)), jnp.asarray(path.s), p)
     valid = path.valid
@@ -140,7 +132,7 @@ def sweep_chain(
 ) -> BendResult:
     m = chain.phi.shape[0]
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
-    path = follow(_chain_energy_path, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
+    path = follow(ch.energy, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
     valid = path.valid
     th = np.where(valid[:, None], path.x, np.nan)
     tips = np.full((len(valid), 3), np.nan)
@@ -167,3 +159,20 @@ def sweep_chain(
         centroids=mids,
         method="newton path-following (local Newton, fold located by bisection + extended system)",
     )
+
+
+@partial(jax.jit, static_argnames=("solver", "batch_size"))
+def solve_blocks(
+    p: blk.BlockParams, voltage: Array, load: Array, solver: Solver = FixedNewton(), batch_size: int = 1024
+) -> tuple[Array, Array]:
+    """Many independent single-block equilibria at once (leading axis of every argument).
+
+    Returns (θ, ok) with ok = converged & stable. Only what is needed leaves the kernel: asking XLA for
+    every field of ``Equilibrium`` over a large batch costs about half the throughput.
+    """
+
+    def one(pp: blk.BlockParams, v: Array, w: Array) -> tuple[Array, Array]:
+        r = minimize(sb.energy, jnp.asarray(0.0), (v, w, pp), solver)
+        return r.x, r.converged & r.stable
+
+    return batched(one, p, voltage, load, batch_size=batch_size)

@@ -41,8 +41,20 @@ class Equilibrium:
     stable: Array
 
 
+# Energies may register a function returning (gradient, Hessian) that exploits their structure (for
+# a chain: separable internal energies plus kinematics); still autodiff, just with a smaller graph.
+_DERIVATIVES: dict[Any, Callable[..., tuple[Array, Array]]] = {}
+
+
+def register_derivatives(energy: Energy, derivs: Callable[..., tuple[Array, Array]]) -> None:
+    """``derivs(x, *args) -> (∇U, ∇²U)`` for ``energy(x, *args)``; the solvers use it when present."""
+    _DERIVATIVES[energy] = derivs
+
+
 def _derivs(f: Energy, x: Array, args: tuple) -> tuple[Array, Array]:
     """Gradient and Hessian in one forward-over-reverse pass (shares the primal work)."""
+    if f in _DERIVATIVES:
+        return _DERIVATIVES[f](x, *args)
     grad = jax.grad(f)
     if jnp.ndim(x) == 0:
         return jax.jvp(lambda y: grad(y, *args), (x,), (jnp.ones_like(x),))
@@ -301,12 +313,26 @@ def follow(
 _JIT_CACHE: dict[tuple[Any, Any], Any] = {}
 
 
+class _PathEnergy:
+    """f(x, s, *args) at a fixed load s, keeping f's registered derivatives."""
+
+    def __init__(self, f: Callable[..., Array], s: Array):
+        self.f, self.s = f, s
+        if f in _DERIVATIVES:
+            d = _DERIVATIVES[f]
+            _DERIVATIVES[self] = lambda x, *a: d(x, self.s, *a)
+
+    def __call__(self, x: Array, *args: Any) -> Array:
+        return self.f(x, self.s, *args)
+
+
 def _jit_solver(f: Callable[..., Array], solver: Solver) -> Callable[..., Equilibrium]:
     key = (f, solver)
     if key not in _JIT_CACHE:
 
         def run(x0: Array, s: Array, args: tuple) -> Equilibrium:
-            return solver.minimize(lambda x, *a: f(x, s, *a), x0, args)
+            fs = _PathEnergy(f, s)
+            return solver.minimize(fs, x0, args)
 
         _JIT_CACHE[key] = jax.jit(run)
     return _JIT_CACHE[key]

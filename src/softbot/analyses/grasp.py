@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from softbot.analyses.equilibrium import LocalNewton, follow
+from softbot.analyses.equilibrium import LocalNewton, follow, register_derivatives
 from softbot.models import chain as ch
 from softbot.models.gripper import Gripper, required_force, tip_world
 
@@ -45,6 +45,11 @@ class GraspResult:
 
 def _finger_energy(theta: Array, v: Array, g_chain: ch.Chain) -> Array:
     return ch.energy(theta, v, jnp.asarray(0.0), jnp.zeros(3), g_chain)
+
+
+register_derivatives(
+    _finger_energy, lambda th, v, c: ch.energy_derivatives(th, v, jnp.asarray(0.0), jnp.zeros(3), c)
+)
 
 
 def _kkt_solver(g: Gripper):

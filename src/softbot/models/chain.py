@@ -16,6 +16,7 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
+from softbot.analyses.equilibrium import register_derivatives
 from softbot.components import dea_block as blk
 from softbot.models.kinematics import chain_points
 from softbot.pytree import pytree_dataclass
@@ -56,12 +57,42 @@ def points(theta: Array, chain: Chain) -> tuple[Array, Array, Array]:
     return chain_points(theta, chain.phi, centreline_length(theta, chain.blocks), chain.base_rotation)
 
 
-def energy(theta: Array, voltage: Array, load: Array, force: Array, chain: Chain) -> Array:
-    """Total energy of the chain (J). ``voltage`` scalar or (m,); ``load`` a tip weight (N); ``force`` (3,)."""
+def internal_energies(theta: Array, voltage: Array, chain: Chain) -> Array:
+    """U_strain − U_ele + U_NiTi of each block (m,): each depends on its own θ_m only."""
     v = jnp.broadcast_to(voltage, theta.shape)
-    internal = jax.vmap(blk.internal_energy)(theta, v, chain.blocks)
+    return jax.vmap(blk.internal_energy)(theta, v, chain.blocks)
+
+
+def external_energy(theta: Array, load: Array, force: Array, chain: Chain) -> Array:
+    """Block weights at their centroids, the tip weight and the tip force (Eqs. 36–38)."""
     tips, mids, _ = points(theta, chain)
     up = -chain.gravity_dir
     weights = chain.blocks.block_mass * blk.G * (mids @ up)
     tip = tips[-1]
-    return jnp.sum(internal) + jnp.sum(weights) + load * (tip @ up) - force @ tip
+    return jnp.sum(weights) + load * (tip @ up) - force @ tip
+
+
+def energy(theta: Array, voltage: Array, load: Array, force: Array, chain: Chain) -> Array:
+    """Total energy of the chain (J). ``voltage`` scalar or (m,); ``load`` a tip weight (N); ``force`` (3,)."""
+    return jnp.sum(internal_energies(theta, voltage, chain)) + external_energy(theta, load, force, chain)
+
+
+def energy_derivatives(
+    theta: Array, voltage: Array, load: Array, force: Array, chain: Chain
+) -> tuple[Array, Array]:
+    """(∇U, ∇²U) by autodiff, using that the internal energies are separable: their Hessian is diagonal
+    and comes from one scalar second derivative per block; only the kinematic part needs a full Hessian."""
+    v = jnp.broadcast_to(voltage, theta.shape)
+    g1 = jax.grad(blk.internal_energy)
+
+    def gh(t: Array, vv: Array, p: blk.BlockParams) -> tuple[Array, Array]:
+        return jax.jvp(lambda y: g1(y, vv, p), (t,), (jnp.ones_like(t),))
+
+    gi, hi = jax.vmap(gh)(theta, v, chain.blocks)
+    ge_fn = jax.grad(external_energy)
+    ge = ge_fn(theta, load, force, chain)
+    He = jax.jacfwd(ge_fn)(theta, load, force, chain)
+    return gi + ge, He + jnp.diag(hi)
+
+
+register_derivatives(energy, energy_derivatives)

@@ -49,6 +49,12 @@ def rot_y(a: Array) -> Array:
     return jnp.array([[c, z, s], [z, o, z], [-s, z, c]])
 
 
+def rot_zy(phi: Array, theta: Array) -> Array:
+    """Rz(φ) Ry(θ) as one matrix (fewer operations to differentiate than the product)."""
+    cp, sp, ct, st = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta)
+    return jnp.stack([cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, jnp.zeros_like(st), ct]).reshape(3, 3)
+
+
 def chain_points(
     theta: Array, phi: Array, length: Array, base_rotation: Array | None = None
 ) -> tuple[Array, Array, Array]:
@@ -68,5 +74,5 @@ def chain_points(
         mids.append(P + R @ arc_point(Dm, th, ph, 0.5))
         P = P + R @ arc_point(Dm, th, ph, 1.0)
         tips.append(P)
-        R = R @ rot_z(ph) @ rot_y(th)
+        R = R @ rot_zy(ph, th)
     return jnp.stack(tips), jnp.stack(mids), jnp.stack(frames)
