@@ -1,0 +1,155 @@
+"""Natural frequencies and mode shapes of an assembled frame: K φ = ω² M φ on the independent DOFs.
+
+``modes(model, n=5, method="auto")`` returns a ``Modes`` result:
+
+* ``frequencies_hz`` (n,), ``omega`` (rad/s), ``shapes`` (n, n_dof) over all DOFs, mass-normalised
+  (φᵀ M φ = 1), sign fixed so that the largest component is positive;
+* ``symmetry``: per mode "symmetric" / "antisymmetric" / "mixed" where the model has a mirror plane
+  (``FrameBuilder.symmetry``), from the score s = φᵀ M S φ (S the reflection; s = ±1 for a pure mode);
+  the imposed kind for half models; None without a plane;
+* ``method`` ("dense: scipy.linalg.eigh" or "sparse: ARPACK shift-invert"), ``converged`` and the
+  worst relative residual ‖Kφ − ω²Mφ‖ / ‖Kφ‖.
+
+The dense path solves the *inverted* problem M φ = μ K φ (μ = 1/ω²), which needs only K positive
+definite, so massless DOFs (a node joined by springs only) give μ = 0 and drop out instead of breaking
+the solver. A frame that can move without deforming (K singular) is reported as a mechanism
+(``MechanismError``, an InputError: exit 2 at the CLI), never as a frequency of zero-looking noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from softbot.errors import InputError
+from softbot.models.frame import FrameModel
+
+SPARSE_ABOVE = 240  # independent DOFs above which ARPACK (shift-invert) beats dense LAPACK here
+
+
+class MechanismError(InputError):
+    """The frame has a zero-stiffness motion (a mechanism): missing supports or springs."""
+
+
+@dataclass(frozen=True)
+class Modes:
+    frequencies_hz: np.ndarray
+    omega: np.ndarray
+    shapes: np.ndarray
+    reduced: np.ndarray  # (n, n_free): the same shapes on the independent DOFs
+    symmetry: tuple[str | None, ...]
+    symmetry_score: np.ndarray
+    method: str
+    converged: bool
+    residual: float
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "frequencies_hz": self.frequencies_hz.tolist(),
+            "symmetry": list(self.symmetry),
+            "symmetry_score": self.symmetry_score.tolist(),
+            "method": self.method,
+            "converged": self.converged,
+            "residual": self.residual,
+        }
+
+
+def modes(model: FrameModel, n: int = 5, method: str = "auto", tol: float = 1e-6) -> Modes:
+    """The ``n`` lowest modes. ``method``: "auto", "dense" or "sparse"."""
+    nf = model.n_free
+    if n < 1:
+        raise InputError("--n", "must be at least 1")
+    n = min(n, nf if method == "dense" or nf <= SPARSE_ABOVE else nf - 2)
+    if method == "auto":
+        method = "sparse" if nf > SPARSE_ABOVE else "dense"
+    if method not in ("dense", "sparse"):
+        raise InputError("method", f"{method!r}; use auto, dense or sparse")
+    Kr, Mr = model.Kr, model.Mr
+    kscale = float(np.max(np.abs(model.Krs.diagonal()))) or 1.0
+    if method == "dense":
+        try:
+            mu, vec = sla.eigh(Mr, Kr, subset_by_index=[nf - n, nf - 1])
+        except np.linalg.LinAlgError:
+            raise _mechanism(model, Kr, Mr) from None
+        mu, vec = mu[::-1], vec[:, ::-1]
+        if np.any(mu <= 0):
+            keep = mu > 0
+            mu, vec = mu[keep], vec[:, keep]
+        lam = 1.0 / mu
+        label = "dense: scipy.linalg.eigh (M φ = μ K φ)"
+    else:
+        mscale = float(np.max(np.abs(model.Mrs.diagonal()))) or 1.0
+        shift = -1e-6 * kscale / mscale
+        Ks, Ms = model.Krs, model.Mrs
+        try:
+            lu = spla.splu(sp.csc_matrix(Ks - shift * Ms))
+            op = spla.LinearOperator(Ks.shape, matvec=lu.solve, dtype=float)
+            ncv = min(nf - 1, max(2 * n + 2, 16))
+            lam, vec = spla.eigsh(Ks, k=n, M=Ms, sigma=shift, which="LM", ncv=ncv, tol=1e-10, OPinv=op)
+        except (RuntimeError, spla.ArpackNoConvergence):
+            raise _mechanism(model, Kr, Mr) from None
+        order = np.argsort(lam)
+        lam, vec = lam[order], vec[:, order]
+        label = "sparse: ARPACK shift-invert (scipy.sparse.linalg.eigsh)"
+    # a mechanism shows as an eigenvalue at round-off level of the stiffness/mass scale (a well-posed
+    # beam mesh of h = L/1000 sits near 1e-12 of it)
+    if lam.size and lam[0] < 1e-13 * kscale / (float(np.max(model.Mrs.diagonal())) or 1.0):
+        raise _mechanism(model, Kr, Mr)
+    # normalise: φᵀ M φ = 1 (massless parts: φᵀ K φ = ω²)
+    Kv = model.Krs @ vec
+    Mv = model.Mrs @ vec
+    # the Rayleigh quotient of each vector: its error is the square of the vector's
+    kq, mq = np.sum(vec * Kv, axis=0), np.sum(vec * Mv, axis=0)
+    lam = np.where(mq > 0, kq / np.where(mq > 0, mq, 1.0), lam)
+    vec = vec / np.sqrt(np.sum(vec * Kv, axis=0) / lam)
+    Kv = model.Krs @ vec
+    res = np.linalg.norm(Kv - (model.Mrs @ vec) * lam, axis=0) / np.maximum(
+        np.linalg.norm(Kv, axis=0), 1e-300
+    )
+    full = model.expand(vec.T)
+    big = np.argmax(np.abs(full), axis=1)
+    sgn = np.sign(full[np.arange(len(big)), big])
+    full *= sgn[:, None]
+    vec = vec * sgn[None, :]
+    sym, score = classify(model, full)
+    return Modes(
+        frequencies_hz=np.sqrt(lam) / (2 * np.pi),
+        omega=np.sqrt(lam),
+        shapes=full,
+        reduced=vec.T,
+        symmetry=sym,
+        symmetry_score=score,
+        method=label,
+        converged=bool(np.max(res) < tol),
+        residual=float(np.max(res)),
+    )
+
+
+def classify(model: FrameModel, shapes: np.ndarray) -> tuple[tuple[str | None, ...], np.ndarray]:
+    """Symmetric / antisymmetric / mixed per mode, from s = φᵀ M S φ / φᵀ M φ."""
+    if model.mirror is None:
+        kind = model.symmetry_imposed
+        return tuple(kind for _ in shapes), np.full(len(shapes), np.nan if kind is None else 1.0)
+    perm, sign = model.mirror
+    mirrored = shapes[:, perm] * sign[None, :]
+    Mphi = (model.M @ shapes.T).T
+    num = np.einsum("ij,ij->i", mirrored, Mphi)
+    den = np.einsum("ij,ij->i", shapes, Mphi)
+    score = num / den
+    out = tuple("symmetric" if s > 0.99 else "antisymmetric" if s < -0.99 else "mixed" for s in score)
+    return out, score
+
+
+def _mechanism(model: FrameModel, Kr: np.ndarray, Mr: np.ndarray) -> MechanismError:
+    w, v = np.linalg.eigh(Kr)
+    g = model.expand(v[:, 0])
+    node = int(np.argmax(np.abs(g)) // 3)
+    return MechanismError(
+        "supports",
+        f"the frame is a mechanism (it can move without deforming, e.g. at node {model.node_names[node]!r});"
+        " add supports or springs",
+    )

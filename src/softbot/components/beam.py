@@ -1,0 +1,138 @@
+"""Planar (2-D) beam elements: stiffness and consistent mass from the element's energies.
+
+Each element has two nodes with three DOFs each, ``[u, v, θ]`` (axial/x, transverse/y, rotation
+about z, counter-clockwise). In the element's local frame the strain energy is
+
+    U = ½∫ EA (u')² dx + ½∫ EI (ψ')² dx + ½∫ κGA (v' − ψ)² dx
+
+and the kinetic energy ``T = ½∫ ρA (u̇² + v̇²) dx + ½∫ ρI ψ̇² dx`` (the last term, rotary inertia, is
+optional). Axial displacement is linear. Bending uses the *interdependent interpolation* of Friedman
+& Kosmatka (1993), whose shape functions depend on Φ = 12 EI / (κ G A L²): for Φ = 0 they are the
+cubic Hermite functions of Euler–Bernoulli theory (ψ = v'), for Φ > 0 they give the exact Timoshenko
+element (no shear locking). Stiffness and mass matrices are the Hessians of U and T taken by JAX
+autodiff at Gauss points — no hand-typed matrices. They are exact for the polynomial fields, so a
+rigid-body motion is represented exactly (used for rigid members, which carry mass).
+
+``element_matrices`` is vectorised over elements (jit + vmap) and pads the batch to a power of two so
+that models of different size share compiled code.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+# 4-point Gauss–Legendre on [0, 1]: exact for the degree-6 integrands of cubic shape functions.
+_GP, _GW = np.polynomial.legendre.leggauss(4)
+GAUSS_X = jnp.asarray(0.5 * (_GP + 1.0))
+GAUSS_W = jnp.asarray(0.5 * _GW)
+
+
+def _bending_fields(q: Array, xi: Array, L: Array, phi: Array) -> tuple[Array, Array, Array, Array]:
+    """v, v', ψ, ψ' at local coordinate ξ ∈ [0, 1] (derivatives with respect to x = ξ L)."""
+    v1, t1, v2, t2 = q[1], q[2], q[4], q[5]
+    d = 1.0 + phi
+
+    def v_of(x: Array) -> Array:
+        s = x / L
+        n1 = (2 * s**3 - 3 * s**2 - phi * s + 1 + phi) / d
+        n2 = L * (s**3 - (2 + phi / 2) * s**2 + (1 + phi / 2) * s) / d
+        n3 = (-2 * s**3 + 3 * s**2 + phi * s) / d
+        n4 = L * (s**3 - (1 - phi / 2) * s**2 - (phi / 2) * s) / d
+        return n1 * v1 + n2 * t1 + n3 * v2 + n4 * t2
+
+    def psi_of(x: Array) -> Array:
+        s = x / L
+        m1 = 6 * (s**2 - s) / (d * L)
+        m2 = (3 * s**2 - (4 + phi) * s + 1 + phi) / d
+        m3 = -6 * (s**2 - s) / (d * L)
+        m4 = (3 * s**2 - (2 - phi) * s) / d
+        return m1 * v1 + m2 * t1 + m3 * v2 + m4 * t2
+
+    x = xi * L
+    return v_of(x), jax.grad(v_of)(x), psi_of(x), jax.grad(psi_of)(x)
+
+
+def strain_energy(q: Array, L: Array, EA: Array, EI: Array, phi: Array) -> Array:
+    """Strain energy of one element for local DOFs ``q = [u1, v1, θ1, u2, v2, θ2]``.
+
+    ``phi`` = 12 EI/(κGA L²); 0 means Euler–Bernoulli (no shear strain, shear term dropped).
+    """
+    du = (q[3] - q[0]) / L
+
+    def density(xi: Array) -> Array:
+        _, dv, psi, dpsi = _bending_fields(q, xi, L, phi)
+        safe_phi = jnp.where(phi > 0, phi, 1.0)
+        kGA = jnp.where(phi > 0, 12.0 * EI / (safe_phi * L**2), 0.0)
+        return 0.5 * EA * du**2 + 0.5 * EI * dpsi**2 + 0.5 * kGA * (dv - psi) ** 2
+
+    return L * jnp.sum(GAUSS_W * jax.vmap(density)(GAUSS_X))
+
+
+def kinetic_energy(qdot: Array, L: Array, rhoA: Array, rhoI: Array, phi: Array) -> Array:
+    """Kinetic energy of one element for local DOF rates ``qdot`` (rotary inertia ρI may be 0)."""
+
+    def density(xi: Array) -> Array:
+        u = (1 - xi) * qdot[0] + xi * qdot[3]
+        v, _, psi, _ = _bending_fields(qdot, xi, L, phi)
+        return 0.5 * rhoA * (u**2 + v**2) + 0.5 * rhoI * psi**2
+
+    return L * jnp.sum(GAUSS_W * jax.vmap(density)(GAUSS_X))
+
+
+def _local_matrices(
+    L: Array, EA: Array, EI: Array, phi: Array, rhoA: Array, rhoI: Array
+) -> tuple[Array, Array]:
+    z = jnp.zeros(6)
+    K = jax.hessian(strain_energy)(z, L, EA, EI, phi)
+    M = jax.hessian(kinetic_energy)(z, L, rhoA, rhoI, phi)
+    return K, M
+
+
+@lru_cache(maxsize=1)
+def _batched():  # type: ignore[no-untyped-def]
+    return jax.jit(jax.vmap(_local_matrices))
+
+
+def element_matrices(
+    L: np.ndarray, EA: np.ndarray, EI: np.ndarray, phi: np.ndarray, rhoA: np.ndarray, rhoI: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Local stiffness and consistent mass matrices, shape (n, 6, 6) each, for n elements."""
+    n = int(np.size(L))
+    size = max(64, 1 << (max(n, 1) - 1).bit_length())
+    args = []
+    for a, fill in ((L, 1.0), (EA, 1.0), (EI, 1.0), (phi, 0.0), (rhoA, 1.0), (rhoI, 0.0)):
+        arr = np.full(size, fill)
+        arr[:n] = np.asarray(a, dtype=float).ravel()
+        args.append(jnp.asarray(arr))
+    K, M = _batched()(*args)
+    return np.asarray(K)[:n], np.asarray(M)[:n]
+
+
+def rotation(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(n, 6, 6) matrices R with q_local = R q_global for elements at angle with cos c, sin s."""
+    n = np.size(c)
+    R = np.zeros((n, 6, 6))
+    for o in (0, 3):
+        R[:, o, o] = c
+        R[:, o, o + 1] = s
+        R[:, o + 1, o] = -s
+        R[:, o + 1, o + 1] = c
+        R[:, o + 2, o + 2] = 1.0
+    return R
+
+
+def shear_phi(
+    E: np.ndarray, G: np.ndarray, A: np.ndarray, I: np.ndarray, L: np.ndarray, kappa: np.ndarray
+) -> np.ndarray:
+    """Φ = 12 EI / (κ G A L²), the Timoshenko shear-flexibility parameter of each element."""
+    return 12.0 * E * I / (kappa * G * A * L**2)
+
+
+def rectangle_shear_coefficient(nu: float | np.ndarray) -> float | np.ndarray:
+    """Cowper's shear coefficient of a rectangular section, κ = 10(1+ν)/(12+11ν)."""
+    return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)

@@ -1,0 +1,645 @@
+"""A general planar frame: nodes, beam members (straight or curved), rigid members, springs, dashpots,
+lumped masses and inertias, supports and symmetry constraints — assembled into global K and M.
+
+Python API (what other models, e.g. the piezo crawler, build on)::
+
+    from softbot.models.frame import FrameBuilder, Section
+    fb = FrameBuilder()
+    fb.node("A", 0.0, 0.0); fb.node("B", 0.1, 0.0)
+    sec = Section.rectangle(width=0.02, thickness=1.5e-3, E=1.172e9, nu=0.32, rho=1050.0, loss_factor=0.04)
+    fb.beam("A", "B", sec, elements=20)                      # theory="timoshenko" as an option
+    fb.curve("arch", "sinusoidal arch", start=(0, 0), span=0.11, rise=0.025)
+    fb.node_on("F", "arch", x=0.055); fb.beam("A", "F", sec, elements=10, along="arch")
+    fb.rigid("B", "C", mass_per_length=0.1)                  # C moves rigidly with B; bar carries mass
+    fb.spring("B", "C", k=59.7, damping=RateDependentTau(2.94, 1.12))  # axial; direction="x"|"y"|"rotation"
+    fb.spring("B", None, k=10.0, direction="y")              # to ground
+    fb.mass("B", 1e-3, inertia=0.0); fb.support("A", "x", "y", "rotation")
+    fb.symmetry(x=0.05, impose=None)                         # mirror plane (classification / half models)
+    model = fb.build()
+
+``model.K``, ``model.M`` (scipy CSR, all DOFs), ``model.K_loss`` (Σ η_e K_e), ``model.dashpots``;
+``model.T`` maps the independent DOFs q to all DOFs (u = T q: supports, rigid members, symmetry);
+``model.Kr``, ``model.Mr``... are the reduced matrices. DOFs per node are ``x, y, rotation``;
+``model.dof("B", "x")`` is the global index, ``model.load({("B", "x"): 0.25})`` a force vector,
+``model.value(u, "B", "x")`` reads a nodal displacement. Units are SI throughout.
+
+The TOML robot-file form of the same frame (validated with pydantic) is ``FrameSpec``; see
+``build_from_doc`` and examples/bristle_robot.toml.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax.numpy as jnp
+import numpy as np
+import scipy.sparse as sp
+
+from softbot.components import beam as beam_el
+from softbot.components.curves import CURVE_KINDS, ArchCurve
+from softbot.errors import InputError
+from softbot.laws.damping import DampingLaw
+
+COMPONENTS = ("x", "y", "rotation")
+_COMP_INDEX = {"x": 0, "y": 1, "rotation": 2, "rz": 2, "theta": 2}
+
+
+# ----------------------------------------------------------------------------------------------- parts
+@dataclass(frozen=True)
+class Section:
+    """Cross-section and material of a beam member (SI). ``G`` defaults to E / (2(1+ν))."""
+
+    E: float
+    A: float
+    I: float
+    rho: float
+    nu: float = 0.3
+    loss_factor: float = 0.0
+    kappa: float | None = None  # shear coefficient; None -> Cowper's rectangle value
+    name: str = ""
+
+    @classmethod
+    def rectangle(
+        cls,
+        width: float,
+        thickness: float,
+        E: float,
+        nu: float,
+        rho: float,
+        loss_factor: float = 0.0,
+        name: str = "",
+    ) -> Section:
+        """A b×t rectangle bending about the axis along its width (I = b t³/12)."""
+        return cls(
+            E=E,
+            A=width * thickness,
+            I=width * thickness**3 / 12.0,
+            rho=rho,
+            nu=nu,
+            loss_factor=loss_factor,
+            name=name,
+        )
+
+    @property
+    def G(self) -> float:
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def shear_coefficient(self) -> float:
+        return float(self.kappa if self.kappa is not None else beam_el.rectangle_shear_coefficient(self.nu))
+
+
+@dataclass(frozen=True)
+class Dashpot:
+    """A dashpot in parallel with a spring: damping force c(f)·(pattern @ u̇), c(f) = law.coefficient(f, k)."""
+
+    pattern: sp.csr_matrix  # unit-stiffness pattern of the spring (all DOFs)
+    k: float
+    law: DampingLaw
+    name: str = ""
+
+    def coefficient(self, f_hz: np.ndarray) -> np.ndarray:
+        return np.asarray(self.law.coefficient(jnp.asarray(f_hz, dtype=float), self.k))
+
+
+@dataclass(frozen=True)
+class FrameModel:
+    """An assembled frame. All arrays SI; matrices over all DOFs (3 per node) and reduced (T)."""
+
+    node_names: tuple[str, ...]
+    xy: np.ndarray  # (n_nodes, 2)
+    named: Mapping[str, int]  # user-named nodes -> index
+    elements: np.ndarray  # (n_el, 2) node indices (beam and rigid members, for drawing)
+    element_rigid: np.ndarray  # (n_el,) bool
+    element_member: tuple[str, ...]
+    spring_nodes: tuple[tuple[int, int], ...]  # (i, j) with j = -1 for a grounded spring
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    K_loss: sp.csr_matrix
+    dashpots: tuple[Dashpot, ...]
+    T: sp.csr_matrix  # (n_dof, n_free)
+    mirror: tuple[np.ndarray, np.ndarray] | None  # (index map, sign) over DOFs, or None
+    symmetry_imposed: str | None
+    Kr: np.ndarray = field(repr=False)
+    Mr: np.ndarray = field(repr=False)
+    Klr: np.ndarray = field(repr=False)
+    Pr: tuple[np.ndarray, ...] = field(repr=False)
+    Krs: sp.csc_matrix = field(repr=False)
+    Mrs: sp.csc_matrix = field(repr=False)
+
+    @property
+    def n_dof(self) -> int:
+        return 3 * len(self.node_names)
+
+    @property
+    def n_free(self) -> int:
+        return int(self.T.shape[1])
+
+    def node_index(self, node: str) -> int:
+        if node not in self.named:
+            raise InputError("node", f"no node named {node!r}; nodes: {', '.join(self.named)}")
+        return self.named[node]
+
+    def dof(self, node: str, comp: str) -> int:
+        if comp not in _COMP_INDEX:
+            raise InputError("direction", f"{comp!r} is not a DOF; use x, y or rotation")
+        return 3 * self.node_index(node) + _COMP_INDEX[comp]
+
+    def load(self, forces: Mapping[tuple[str, str], float]) -> np.ndarray:
+        """A force vector over all DOFs from {(node, "x"|"y"|"rotation"): value}."""
+        f = np.zeros(self.n_dof)
+        for (node, comp), value in forces.items():
+            f[self.dof(node, comp)] += float(value)
+        return f
+
+    def value(self, u: np.ndarray, node: str, comp: str) -> np.ndarray:
+        """Nodal value(s) of a full-DOF vector (or of the last axis of a stack of them)."""
+        return np.asarray(u)[..., self.dof(node, comp)]
+
+    def expand(self, q: np.ndarray) -> np.ndarray:
+        """Independent DOFs -> all DOFs (last axis)."""
+        return np.asarray(self.T @ np.asarray(q).T).T
+
+    def reduce_load(self, f: np.ndarray) -> np.ndarray:
+        return np.asarray(self.T.T @ f)
+
+    @property
+    def total_mass(self) -> float:
+        """Translational mass (x direction) of everything in the model."""
+        ex = np.zeros(self.n_dof)
+        ex[0::3] = 1.0
+        return float(ex @ (self.M @ ex))
+
+
+# --------------------------------------------------------------------------------------------- builder
+@dataclass
+class _Member:
+    a: str
+    b: str
+    section: Section | None
+    elements: int
+    along: str | None
+    theory: str
+    rotary_inertia: bool
+    rigid: bool
+    mass_per_length: float
+    name: str
+
+
+@dataclass
+class _Spring:
+    a: str
+    b: str | None
+    k: float
+    direction: str | None
+    damping: DampingLaw | None
+    mass: float
+    mass_model: str
+    name: str
+
+
+class FrameBuilder:
+    """Build a frame programmatically; ``build()`` validates and assembles (InputError on bad input)."""
+
+    def __init__(self) -> None:
+        self._nodes: dict[str, np.ndarray] = {}
+        self._curves: dict[str, ArchCurve] = {}
+        self._members: list[_Member] = []
+        self._springs: list[_Spring] = []
+        self._masses: list[tuple[str, float, float]] = []
+        self._supports: list[tuple[str, tuple[str, ...]]] = []
+        self._symmetry: tuple[float, str | None] | None = None
+
+    # geometry
+    def node(self, name: str, x: float, y: float) -> str:
+        if name in self._nodes:
+            raise InputError(f"nodes.{name}", "defined twice")
+        if not (np.isfinite(x) and np.isfinite(y)):
+            raise InputError(f"nodes.{name}", "coordinates must be finite")
+        self._nodes[name] = np.array([float(x), float(y)])
+        return name
+
+    def coords(self, name: str) -> np.ndarray:
+        if name not in self._nodes:
+            raise InputError(f"nodes.{name}", f"no such node; nodes: {', '.join(self._nodes) or '(none)'}")
+        return self._nodes[name].copy()
+
+    def curve(self, name: str, kind: str, start: tuple[float, float], span: float, rise: float) -> ArchCurve:
+        kind = kind.replace("_", " ")
+        if kind not in CURVE_KINDS:
+            raise InputError(
+                f"curves.{name}.shape", f"unknown shape {kind!r}; known: {', '.join(CURVE_KINDS)}"
+            )
+        if not span > 0:
+            raise InputError(f"curves.{name}.span", "must be positive")
+        c = ArchCurve(kind, float(start[0]), float(start[1]), float(span), float(rise))
+        self._curves[name] = c
+        return c
+
+    def get_curve(self, name: str) -> ArchCurve:
+        if name not in self._curves:
+            raise InputError(
+                "curve", f"no curve named {name!r}; curves: {', '.join(self._curves) or '(none)'}"
+            )
+        return self._curves[name]
+
+    def node_on(self, name: str, curve: str, x: float | None = None, s: float | None = None) -> str:
+        """A node on a curve at abscissa x or at arc length s from the curve's foot."""
+        c = self.get_curve(curve)
+        if (x is None) == (s is None):
+            raise InputError(f"nodes.{name}", "a node on a curve needs exactly one of x or s")
+        if s is not None:
+            if not 0 <= s <= c.length * (1 + 1e-12):
+                raise InputError(f"nodes.{name}.s", f"must lie within the curve's length {c.length:.6g} m")
+            x = float(c.x_at_arc(s))
+        assert x is not None
+        if not c.contains(x):
+            raise InputError(f"nodes.{name}.x", f"x = {x:.6g} m is outside curve {curve!r}")
+        return self.node(name, x, float(c.y(x)))
+
+    # parts
+    def beam(
+        self,
+        a: str,
+        b: str,
+        section: Section,
+        elements: int = 1,
+        along: str | None = None,
+        theory: str = "euler_bernoulli",
+        rotary_inertia: bool | None = None,
+        name: str = "",
+    ) -> None:
+        if theory not in ("euler_bernoulli", "timoshenko"):
+            raise InputError(f"members.{name or a + '-' + b}.theory", "must be euler_bernoulli or timoshenko")
+        if elements < 1:
+            raise InputError(f"members.{name or a + '-' + b}.elements", "must be at least 1")
+        ri = (theory == "timoshenko") if rotary_inertia is None else bool(rotary_inertia)
+        self._members.append(_Member(a, b, section, int(elements), along, theory, ri, False, 0.0, name))
+
+    def rigid(self, a: str, b: str, mass_per_length: float = 0.0, name: str = "") -> None:
+        """A rigid member: node b (and everything rigid with it) moves as a rigid body with node a."""
+        if mass_per_length < 0:
+            raise InputError(f"members.{name or a + '-' + b}.mass_per_length", "must not be negative")
+        self._members.append(
+            _Member(a, b, None, 1, None, "euler_bernoulli", False, True, float(mass_per_length), name)
+        )
+
+    def spring(
+        self,
+        a: str,
+        b: str | None,
+        k: float,
+        direction: str | None = None,
+        damping: DampingLaw | None = None,
+        mass: float = 0.0,
+        mass_model: str = "consistent",
+        name: str = "",
+    ) -> None:
+        """A linear spring between nodes a and b (axial, along a→b, when ``direction`` is None) or, with
+        ``b=None``, from node a to ground along ``direction``. Optional Kelvin–Voigt ``damping`` and mass
+        (``consistent``: a uniform bar's mass; ``lumped``: half at each end)."""
+        label = name or f"{a}-{b or 'ground'}"
+        if not k > 0 or not np.isfinite(k):
+            raise InputError(f"springs.{label}.k", f"must be positive and finite, got {k}")
+        if mass < 0:
+            raise InputError(f"springs.{label}.mass", "must not be negative")
+        if direction is not None and direction not in _COMP_INDEX:
+            raise InputError(
+                f"springs.{label}.direction", f"{direction!r}; use x, y or rotation (or omit: axial)"
+            )
+        if b is None and direction is None:
+            raise InputError(
+                f"springs.{label}.direction", "a spring to ground needs a direction: x, y or rotation"
+            )
+        if mass_model not in ("consistent", "lumped"):
+            raise InputError(f"springs.{label}.mass_model", "must be consistent or lumped")
+        self._springs.append(_Spring(a, b, float(k), direction, damping, float(mass), mass_model, label))
+
+    def mass(self, node: str, m: float, inertia: float = 0.0) -> None:
+        if m < 0 or inertia < 0 or not np.isfinite(m) or not np.isfinite(inertia):
+            raise InputError(f"masses.{node}", f"mass and inertia must be finite and not negative (m = {m})")
+        self._masses.append((node, float(m), float(inertia)))
+
+    def support(self, node: str, *dofs: str) -> None:
+        for d in dofs:
+            if d not in _COMP_INDEX:
+                raise InputError(f"supports.{node}", f"{d!r} is not a DOF; use x, y, rotation")
+        self._supports.append((node, tuple(dofs)))
+
+    def symmetry(self, x: float, impose: str | None = None) -> None:
+        """A mirror plane x = const. ``impose``: None (full model; modes are classified), "symmetric"
+        (u = 0, θ = 0 on the plane) or "antisymmetric" (v = 0 on the plane) for half models."""
+        if impose not in (None, "symmetric", "antisymmetric"):
+            raise InputError("symmetry.impose", "must be symmetric, antisymmetric or omitted")
+        self._symmetry = (float(x), impose)
+
+    # assembly
+    def build(self) -> FrameModel:
+        names = list(self._nodes)
+        xy = [self._nodes[n] for n in names]
+        index = {n: i for i, n in enumerate(names)}
+
+        def need(node: str, where: str) -> int:
+            if node not in index:
+                raise InputError(
+                    where, f"node {node!r} does not exist; nodes: {', '.join(names) or '(none)'}"
+                )
+            return index[node]
+
+        el_nodes: list[tuple[int, int]] = []
+        el_props: list[tuple[Section | None, str, bool]] = []
+        el_rigid: list[bool] = []
+        el_mu: list[float] = []
+        el_member: list[str] = []
+        rigid_pairs: list[tuple[int, int]] = []
+        for m in self._members:
+            label = m.name or f"{m.a}-{m.b}"
+            ia, ib = need(m.a, f"members.{label}.from"), need(m.b, f"members.{label}.to")
+            if ia == ib:
+                raise InputError(f"members.{label}", "a member needs two different nodes")
+            pa, pb = self._nodes[m.a], self._nodes[m.b]
+            if m.along is not None:
+                c = self._curves.get(m.along)
+                if c is None:
+                    raise InputError(f"members.{label}.along", f"no curve named {m.along!r}")
+                for n_, p in ((m.a, pa), (m.b, pb)):
+                    if (
+                        not c.contains(p[0])
+                        or abs(float(c.y(p[0])) - p[1]) > 1e-9 * max(c.span, 1e-12) + 1e-12
+                    ):
+                        raise InputError(
+                            f"members.{label}.along", f"node {n_!r} does not lie on curve {m.along!r}"
+                        )
+                pts = c.points_between(pa[0], pb[0], m.elements)
+            else:
+                pts = pa + np.linspace(0.0, 1.0, m.elements + 1)[:, None] * (pb - pa)
+            if np.min(np.linalg.norm(np.diff(pts, axis=0), axis=1)) <= 0:
+                raise InputError(f"members.{label}", "has an element of zero length (coincident nodes)")
+            chain = [ia]
+            for k in range(1, m.elements):
+                names.append(f"{label}#{k}")
+                xy.append(pts[k])
+                chain.append(len(names) - 1)
+            chain.append(ib)
+            for i, j in zip(chain[:-1], chain[1:], strict=True):
+                el_nodes.append((i, j))
+                el_props.append((m.section, m.theory, m.rotary_inertia))
+                el_rigid.append(m.rigid)
+                el_mu.append(m.mass_per_length)
+                el_member.append(label)
+                if m.rigid:
+                    rigid_pairs.append((i, j))
+        XY = np.array(xy, dtype=float).reshape(-1, 2)
+        n_nodes = len(names)
+        n_dof = 3 * n_nodes
+        E = np.array(el_nodes, dtype=int).reshape(-1, 2)
+
+        rows: list[np.ndarray] = []
+        cols: list[np.ndarray] = []
+        kv: list[np.ndarray] = []
+        mv: list[np.ndarray] = []
+        lv: list[np.ndarray] = []
+        if len(E):
+            d = XY[E[:, 1]] - XY[E[:, 0]]
+            Ls = np.linalg.norm(d, axis=1)
+            c, s = d[:, 0] / Ls, d[:, 1] / Ls
+            EA = np.ones(len(E))
+            EI = np.ones(len(E))
+            phi = np.zeros(len(E))
+            rhoA = np.zeros(len(E))
+            rhoI = np.zeros(len(E))
+            eta = np.zeros(len(E))
+            for e, ((sec, theory, ri), rigid, mu) in enumerate(zip(el_props, el_rigid, el_mu, strict=True)):
+                if rigid or sec is None:
+                    rhoA[e] = mu  # rigid: only its mass matters; its stiffness is dropped
+                    continue
+                EA[e], EI[e] = sec.E * sec.A, sec.E * sec.I
+                rhoA[e] = sec.rho * sec.A
+                rhoI[e] = sec.rho * sec.I if ri else 0.0
+                eta[e] = sec.loss_factor
+                if theory == "timoshenko":
+                    phi[e] = 12.0 * sec.E * sec.I / (sec.shear_coefficient * sec.G * sec.A * Ls[e] ** 2)
+            Kl, Ml = beam_el.element_matrices(Ls, EA, EI, phi, rhoA, rhoI)
+            R = beam_el.rotation(c, s)
+            Kg = np.einsum("eji,ejk,ekl->eil", R, Kl, R)
+            Mg = np.einsum("eji,ejk,ekl->eil", R, Ml, R)
+            rigid_mask = np.array(el_rigid, dtype=bool)
+            Kg[rigid_mask] = 0.0
+            dofs = (3 * E[:, :, None] + np.arange(3)[None, None, :]).reshape(-1, 6)
+            rows.append(np.repeat(dofs, 6, axis=1).ravel())
+            cols.append(np.tile(dofs, (1, 6)).ravel())
+            kv.append(Kg.ravel())
+            mv.append(Mg.ravel())
+            lv.append((Kg * eta[:, None, None]).ravel())
+
+        def add(r: Iterable[int], cc: Iterable[int], k: Iterable[float], m: Iterable[float]) -> None:
+            rr, cc2 = np.asarray(list(r), dtype=int), np.asarray(list(cc), dtype=int)
+            rows.append(rr)
+            cols.append(cc2)
+            kv.append(np.asarray(list(k), dtype=float))
+            mv.append(np.asarray(list(m), dtype=float))
+            lv.append(np.zeros(len(rr)))
+
+        dashpots: list[Dashpot] = []
+        spring_nodes: list[tuple[int, int]] = []
+        for spr in self._springs:
+            ia = need(spr.a, f"springs.{spr.name}")
+            ib = need(spr.b, f"springs.{spr.name}") if spr.b is not None else -1
+            spring_nodes.append((ia, ib))
+            if spr.direction is None:
+                dvec = XY[ib] - XY[ia]
+                Lsp = float(np.linalg.norm(dvec))
+                if Lsp <= 0:
+                    raise InputError(
+                        f"springs.{spr.name}", "an axial spring needs two nodes at different places"
+                    )
+                e2 = dvec / Lsp
+                idx = [3 * ia, 3 * ia + 1, 3 * ib, 3 * ib + 1]
+                gvec = np.array([-e2[0], -e2[1], e2[0], e2[1]])
+            else:
+                comp = _COMP_INDEX[spr.direction]
+                if ib >= 0:
+                    idx = [3 * ia + comp, 3 * ib + comp]
+                    gvec = np.array([-1.0, 1.0])
+                else:
+                    idx = [3 * ia + comp]
+                    gvec = np.array([1.0])
+            P = np.outer(gvec, gvec)
+            rmat, cmat = np.meshgrid(idx, idx, indexing="ij")
+            add(rmat.ravel(), cmat.ravel(), (spr.k * P).ravel(), np.zeros(P.size))
+            if spr.damping is not None:
+                pat = sp.csr_matrix((P.ravel(), (rmat.ravel(), cmat.ravel())), shape=(n_dof, n_dof))
+                dashpots.append(Dashpot(pat, spr.k, spr.damping, spr.name))
+            if spr.mass > 0:
+                ends = [ia] if ib < 0 else [ia, ib]
+                if len(ends) == 1 or spr.mass_model == "lumped":
+                    for end in ends:
+                        add(
+                            [3 * end, 3 * end + 1],
+                            [3 * end, 3 * end + 1],
+                            [0.0, 0.0],
+                            [spr.mass / len(ends)] * 2,
+                        )
+                else:
+                    for comp in (0, 1):
+                        ii = [3 * ia + comp, 3 * ib + comp]
+                        r2, c2 = np.meshgrid(ii, ii, indexing="ij")
+                        add(
+                            r2.ravel(),
+                            c2.ravel(),
+                            [0.0] * 4,
+                            (spr.mass / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])).ravel(),
+                        )
+        for mnode, mval, jval in self._masses:
+            im = need(mnode, f"masses.{mnode}")
+            add(
+                [3 * im, 3 * im + 1, 3 * im + 2],
+                [3 * im, 3 * im + 1, 3 * im + 2],
+                [0.0] * 3,
+                [mval, mval, jval],
+            )
+
+        r_all = np.concatenate(rows) if rows else np.zeros(0, dtype=int)
+        c_all = np.concatenate(cols) if cols else np.zeros(0, dtype=int)
+        K = sp.csr_matrix((np.concatenate(kv) if kv else [], (r_all, c_all)), shape=(n_dof, n_dof))
+        M = sp.csr_matrix((np.concatenate(mv) if mv else [], (r_all, c_all)), shape=(n_dof, n_dof))
+        KL = sp.csr_matrix((np.concatenate(lv) if lv else [], (r_all, c_all)), shape=(n_dof, n_dof))
+
+        # ---- constraints: u = T q
+        fixed = np.zeros(n_dof, dtype=bool)
+        for snode, sdofs in self._supports:
+            isup = need(snode, f"supports.{snode}")
+            for dname in sdofs:
+                fixed[3 * isup + _COMP_INDEX[dname]] = True
+        # A DOF that nothing touches (no stiffness, no mass: e.g. the rotation of a node joined only
+        # by springs) is not a degree of freedom of the structure; drop it rather than report a mechanism.
+        touched = np.zeros(n_dof, dtype=bool)
+        for mat in (K, M):
+            coo = mat.tocoo()
+            touched[coo.row[coo.data != 0]] = True
+        in_rigid = np.zeros(n_nodes, dtype=bool)
+        for i, j in rigid_pairs:
+            in_rigid[[i, j]] = True
+        supported = fixed.copy()
+        fixed |= ~touched & ~np.repeat(in_rigid, 3)
+        mirror = None
+        imposed = None
+        if self._symmetry is not None:
+            x0, imposed = self._symmetry
+            scale = float(np.ptp(XY[:, 0]) + np.ptp(XY[:, 1])) or 1.0
+            on_plane = np.abs(XY[:, 0] - x0) <= 1e-9 * scale
+            if imposed == "symmetric":
+                fixed[3 * np.where(on_plane)[0]] = True
+                fixed[3 * np.where(on_plane)[0] + 2] = True
+            elif imposed == "antisymmetric":
+                fixed[3 * np.where(on_plane)[0] + 1] = True
+            else:
+                mirror = _mirror_map(XY, x0, scale, names)
+
+        # rigid members: union-find to a root (master) node
+        parent = list(range(n_nodes))
+
+        def root(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        node_supported = supported.reshape(-1, 3).any(axis=1)
+        for i, j in rigid_pairs:
+            ri_, rj = root(i), root(j)
+            if ri_ != rj:
+                # a supported node stays the master, so its support applies directly
+                if node_supported[rj] and not node_supported[ri_]:
+                    ri_, rj = rj, ri_
+                parent[rj] = ri_
+        tr, tc, tv = [], [], []
+        col = 0
+        col_of: dict[int, int] = {}
+        for i in range(n_nodes):
+            if root(i) != i:
+                continue
+            for comp in range(3):
+                gi = 3 * i + comp
+                if not fixed[gi]:
+                    col_of[gi] = col
+                    col += 1
+        for i in range(n_nodes):
+            r = root(i)
+            if r == i:
+                for comp in range(3):
+                    gi = 3 * i + comp
+                    if gi in col_of:
+                        tr.append(gi)
+                        tc.append(col_of[gi])
+                        tv.append(1.0)
+                continue
+            if supported[3 * i : 3 * i + 3].any():
+                raise InputError(
+                    f"supports.{names[i]}", f"node moves rigidly with {names[r]!r}; support that node instead"
+                )
+            dx, dy = XY[i] - XY[r]
+            # small rotation θ of the rigid body about its master node r
+            for comp, terms in ((0, ((0, 1.0), (2, -dy))), (1, ((1, 1.0), (2, dx))), (2, ((2, 1.0),))):
+                for mc, coeff in terms:
+                    gm = 3 * r + mc
+                    if gm in col_of and coeff != 0.0:
+                        tr.append(3 * i + comp)
+                        tc.append(col_of[gm])
+                        tv.append(coeff)
+        if col == 0:
+            raise InputError("supports", "every DOF is fixed; nothing can move")
+        T = sp.csr_matrix((tv, (tr, tc)), shape=(n_dof, col))
+        Krs = sp.csc_matrix(T.T @ K @ T)
+        Mrs = sp.csc_matrix(T.T @ M @ T)
+        Krs, Mrs = sp.csc_matrix(0.5 * (Krs + Krs.T)), sp.csc_matrix(0.5 * (Mrs + Mrs.T))
+        Kr = Krs.toarray()
+        Mr = Mrs.toarray()
+        Klr = np.asarray((T.T @ KL @ T).todense())
+        Pr = tuple(np.asarray((T.T @ dp.pattern @ T).todense()) for dp in dashpots)
+        Kr, Mr, Klr = 0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T), 0.5 * (Klr + Klr.T)
+        named = {n: index[n] for n in self._nodes}
+        return FrameModel(
+            node_names=tuple(names),
+            xy=XY,
+            named=named,
+            elements=E,
+            element_rigid=np.array(el_rigid, dtype=bool),
+            element_member=tuple(el_member),
+            spring_nodes=tuple(spring_nodes),
+            K=K,
+            M=M,
+            K_loss=KL,
+            dashpots=tuple(dashpots),
+            T=T,
+            mirror=mirror,
+            symmetry_imposed=imposed,
+            Kr=Kr,
+            Mr=Mr,
+            Klr=Klr,
+            Pr=Pr,
+            Krs=Krs,
+            Mrs=Mrs,
+        )
+
+
+def build_from_doc(doc: dict[str, Any]) -> FrameModel:
+    """Validate a frame TOML document (see ``softbot.models.frame_spec``) and assemble it."""
+    from softbot.models.frame_spec import builder_from_doc
+
+    return builder_from_doc(doc)[0].build()
+
+
+def _mirror_map(XY: np.ndarray, x0: float, scale: float, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """DOF permutation and signs of the reflection x -> 2 x0 − x (u -> −u, v -> v, θ -> −θ)."""
+    target = np.column_stack([2 * x0 - XY[:, 0], XY[:, 1]])
+    dist = np.linalg.norm(XY[None, :, :] - target[:, None, :], axis=2)
+    j = np.argmin(dist, axis=1)
+    bad = np.where(dist[np.arange(len(XY)), j] > 1e-7 * scale)[0]
+    if len(bad):
+        raise InputError("symmetry", f"node {names[bad[0]]!r} has no mirror image about x = {x0:.6g} m")
+    perm = (3 * j[:, None] + np.arange(3)[None, :]).ravel()
+    sign = np.tile([-1.0, 1.0, -1.0], len(XY))
+    return perm, sign
