@@ -547,7 +547,7 @@ class FrameBuilder:
                 i = parent[i]
             return i
 
-        node_supported = supported.reshape(-1, 3).any(axis=1)
+        node_supported: np.ndarray = np.asarray(supported.reshape(-1, 3).any(axis=1))
         for i, j in rigid_pairs:
             ri_, rj = root(i), root(j)
             if ri_ != rj:
