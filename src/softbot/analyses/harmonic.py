@@ -162,12 +162,19 @@ def _sweep_reduced(
     return np.asarray(q) @ V.T
 
 
+def observe(u: np.ndarray, what: int | np.ndarray) -> np.ndarray:
+    """A DOF of (a stack of) full-DOF vectors, or a linear combination g·u (e.g. an elongation)."""
+    if isinstance(what, int | np.integer):
+        return np.asarray(u)[..., int(what)]
+    return np.asarray(u) @ np.asarray(what)
+
+
 # --------------------------------------------------------------------------------------- square wave
 def square_wave_peak_to_peak(
     model: FrameModel,
     f_drive_hz: np.ndarray,
     f: np.ndarray,
-    dof: int,
+    dof: int | np.ndarray,
     n_harmonics: int = 25,
     method: str = "modal",
     n_modes: int = 20,
@@ -179,7 +186,7 @@ def square_wave_peak_to_peak(
     ks = 2 * np.arange(n_harmonics) + 1
     allf = (fd[:, None] * ks[None, :]).ravel()
     resp = frequency_response(model, allf, f, method=method, n_modes=n_modes)
-    H = resp.u[:, dof].reshape(fd.size, n_harmonics)  # response to unit-amplitude harmonic of F
+    H = observe(resp.u, dof).reshape(fd.size, n_harmonics)  # response to unit-amplitude harmonic of F
     t = np.linspace(0.0, 1.0, n_time, endpoint=False)  # in periods
     # F(t) = F/2 + Σ (2F/(πk)) sin(2π k t) ; sin = Im(e^{iθ}) -> u_k(t) = (2/(πk)) Im(H_k e^{iθ})
     phase = np.exp(2j * np.pi * ks[:, None] * t[None, :])  # (k, t)
@@ -205,7 +212,7 @@ def locomotion(
     model: FrameModel,
     freq_hz: np.ndarray,
     pattern: np.ndarray,
-    dof: int,
+    dof: int | np.ndarray,
     static_stroke: float,
     drive: str = "sine",
     method: str = "modal",
@@ -216,14 +223,14 @@ def locomotion(
     the static displacement of ``dof`` equals ``static_stroke`` (the paper: F = 0.25 N for δx = 1 mm).
     ``drive = "sine"`` (0 → F → 0 sinusoid: δx = F |H(f)|, the paper's frequency-domain study) or
     ``"square"`` (the on/off voltage as odd harmonics)."""
-    u0 = static(model, pattern).u[dof]
+    u0 = float(observe(static(model, pattern).u, dof))
     if abs(u0) <= 0:
         raise InputError("drive", "the drive does not move the measured DOF statically; check node/direction")
     F = static_stroke / abs(u0)
     freq = np.asarray(freq_hz, dtype=float)
     if drive == "sine":
         r = frequency_response(model, freq, F * pattern, method=method, n_modes=n_modes)
-        dx = np.abs(r.u[:, dof])
+        dx = np.abs(observe(r.u, dof))
         label = r.method
     elif drive == "square":
         dx = square_wave_peak_to_peak(

@@ -153,3 +153,22 @@ def _mechanism(model: FrameModel, Kr: np.ndarray, Mr: np.ndarray) -> MechanismEr
         f"the frame is a mechanism (it can move without deforming, e.g. at node {model.node_names[node]!r});"
         " add supports or springs",
     )
+
+
+def rayleigh_quotient_hz(model: FrameModel, u: np.ndarray) -> float:
+    """Rayleigh's quotient uᵀKu / uᵀMu of a full-DOF trial vector, as a frequency in Hz.
+
+    For any u that satisfies the model's constraints it is an upper bound of the fundamental
+    (min–max principle); the vector is projected on the independent DOFs and must lie in their span."""
+    Td = model.T.toarray()
+    q = np.linalg.lstsq(Td, u, rcond=None)[0]
+    if np.linalg.norm(Td @ q - u) > 1e-8 * max(float(np.linalg.norm(u)), 1e-300):
+        raise InputError("trial vector", "violates the frame's supports or rigid links")
+    return float(np.sqrt((q @ model.Kr @ q) / (q @ model.Mr @ q)) / (2 * np.pi))
+
+
+def static_deflection_rayleigh_hz(model: FrameModel, f: np.ndarray) -> float:
+    """Rayleigh's classical estimate: the quotient of the static deflection under the load f."""
+    c = sla.cho_factor(model.Kr)
+    q = sla.cho_solve(c, model.reduce_load(np.asarray(f, dtype=float)))
+    return float(np.sqrt((q @ model.Kr @ q) / (q @ model.Mr @ q)) / (2 * np.pi))

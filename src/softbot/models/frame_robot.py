@@ -6,7 +6,7 @@ Besides the frame itself a robot file has::
     between = ["D", "D2"]        # a force pair pushing the two nodes apart (an actuator such as a DEA)
     # node = "D", direction = "x"  # or a single nodal force
     static_stroke = "1 mm"       # drive amplitude chosen so the static displacement at `measure` is this
-    measure = { node = "D", direction = "x" }
+    measure = { between = ["D", "D2"] }   # change of length D–D2; or { node = "D", direction = "x" }
     waveform = "sine"            # or "square" (odd harmonics of the on/off drive)
     harmonics = 25
 
@@ -37,8 +37,9 @@ class _Strict(BaseModel):
 
 
 class MeasureSpec(_Strict):
-    node: str
-    direction: Literal["x", "y", "rotation"]
+    node: str | None = None
+    direction: Literal["x", "y", "rotation"] | None = None
+    between: list[str] | None = None
 
 
 class DriveSpec(_Strict):
@@ -57,10 +58,34 @@ class AnalysisSpec(_Strict):
     n_modes: int = 20
 
 
+class RayleighSpec(_Strict):
+    """Parameters of softbot.models.rayleigh_arch (the paper's six-sub-system quotient)."""
+
+    model: Literal["six-subsystem arch"]
+    Y: Q
+    width: Q
+    thickness: Q
+    span: Q
+    rise: Q
+    c: Q
+    L: Q
+    mu1: Q
+    mu2: Q
+    mu3: Q
+    mu4: Q
+    mu5: Q
+    k2: Q
+    lumped_mass: Q = "0 g"
+    L_AB: Q
+    L_BD: Q
+    transverse: Literal["paper", "normal"] = "paper"
+
+
 class RobotExtras(BaseModel):
     model_config = ConfigDict(extra="ignore")
     drive: DriveSpec | None = None
     analysis: AnalysisSpec = AnalysisSpec()
+    rayleigh: RayleighSpec | None = None
 
 
 @dataclass(frozen=True)
@@ -70,6 +95,39 @@ class FrameRobot:
     drive: DriveSpec | None
     analysis: AnalysisSpec
     q: Quantities
+    rayleigh_spec: RayleighSpec | None = None
+
+    def rayleigh_model(self, transverse: str | None = None):  # type: ignore[no-untyped-def]
+        """The robot's ``[rayleigh]`` reduced model (softbot.models.rayleigh_arch.RayleighArch)."""
+        from softbot.models.rayleigh_arch import RayleighArch
+
+        r = self.rayleigh_spec
+        if r is None:
+            raise InputError(
+                "--method rayleigh", "this robot file has no [rayleigh] table (the reduced model)"
+            )
+        q = self.q
+        mpl = "mass_per_length"
+        vals = {
+            "Y": q(r.Y, "pressure", "rayleigh.Y"),
+            "width": q(r.width, "length", "rayleigh.width"),
+            "thickness": q(r.thickness, "length", "rayleigh.thickness"),
+            "l": q(r.span, "length", "rayleigh.span"),
+            "h": q(r.rise, "length", "rayleigh.rise"),
+            "c": q(r.c, "dimensionless", "rayleigh.c"),
+            "L": q(r.L, "length", "rayleigh.L"),
+            **{f"mu{i}": q(getattr(r, f"mu{i}"), mpl, f"rayleigh.mu{i}") for i in range(1, 6)},
+            "k2": q(r.k2, "stiffness", "rayleigh.k2"),
+            "payload": q(r.lumped_mass, "mass", "rayleigh.lumped_mass"),
+            "L_AB": q(r.L_AB, "length", "rayleigh.L_AB"),
+            "L_BD": q(r.L_BD, "length", "rayleigh.L_BD"),
+        }
+        for k, v in vals.items():
+            if v < 0 or (k not in ("payload",) and v == 0):
+                raise InputError(f"rayleigh.{k}", f"must be positive, got {v:g}")
+        if not 0 < vals["c"] < 0.5:
+            raise InputError("rayleigh.c", "must lie in (0, 0.5): E sits between D and F")
+        return RayleighArch(**vals, transverse=transverse or r.transverse)
 
     def drive_pattern(self) -> np.ndarray:
         """Load vector of a unit drive (N): the actuator's force pair or nodal force."""
@@ -89,9 +147,23 @@ class FrameRobot:
             raise InputError("drive", "give between = [a, b] or node and direction")
         return m.load({(d.node, d.direction): 1.0})
 
-    def measure_dof(self) -> int:
-        d = self._need_drive()
-        return self.model.dof(d.measure.node, d.measure.direction)
+    def measure_dof(self) -> int | np.ndarray:
+        """The measured DOF index, or (``between``) the vector g with g·u = change of distance a–b."""
+        d = self._need_drive().measure
+        m = self.model
+        if d.between is not None:
+            if len(d.between) != 2:
+                raise InputError("drive.measure.between", "must name two nodes")
+            a, b = (m.node_index(n) for n in d.between)
+            e = m.xy[b] - m.xy[a]
+            e = e / np.linalg.norm(e)
+            g = np.zeros(m.n_dof)
+            g[3 * a : 3 * a + 2] -= e
+            g[3 * b : 3 * b + 2] += e
+            return g
+        if d.node is None or d.direction is None:
+            raise InputError("drive.measure", "give node and direction, or between = [a, b]")
+        return m.dof(d.node, d.direction)
 
     def static_stroke(self) -> float | None:
         d = self._need_drive()
@@ -114,9 +186,18 @@ class FrameRobot:
         return self.drive
 
 
+_TOP_KEYS = set(FrameSpec.model_fields) | {"drive", "analysis", "rayleigh"}
+
+
 def load(doc: dict[str, Any]) -> FrameRobot:
+    """Validate a ``kind = "frame"`` robot document and assemble its frame (InputError on bad input)."""
+    unknown = sorted(k for k in doc if not k.startswith("__") and k not in _TOP_KEYS)
+    if unknown:
+        raise InputError(unknown[0], f"unknown top-level key; known: {', '.join(sorted(_TOP_KEYS))}")
     fb, spec, q = builder_from_doc(doc)
-    extras: RobotExtras = validate(RobotExtras, {k: v for k, v in doc.items() if k in ("drive", "analysis")})
+    extras: RobotExtras = validate(
+        RobotExtras, {k: v for k, v in doc.items() if k in ("drive", "analysis", "rayleigh")}
+    )
     if extras.drive is not None:
         if extras.drive.harmonics < 1:
             raise InputError("drive.harmonics", "must be at least 1")
@@ -124,7 +205,14 @@ def load(doc: dict[str, Any]) -> FrameRobot:
             raise InputError("drive", "give static_stroke (drive set from the static displacement) or force")
     if extras.analysis.n_modes < 1:
         raise InputError("analysis.n_modes", "must be at least 1")
-    return FrameRobot(spec=spec, model=fb.build(), drive=extras.drive, analysis=extras.analysis, q=q)
+    return FrameRobot(
+        spec=spec,
+        model=fb.build(),
+        drive=extras.drive,
+        analysis=extras.analysis,
+        q=q,
+        rayleigh_spec=extras.rayleigh,
+    )
 
 
 def response(robot: FrameRobot, freq: np.ndarray, waveform: str | None = None, method: str = "modal"):  # type: ignore[no-untyped-def]
@@ -137,7 +225,9 @@ def response(robot: FrameRobot, freq: np.ndarray, waveform: str | None = None, m
     stroke = robot.static_stroke()
     if stroke is None:
         F = robot.q(d.force, "force", "drive.force")
-        stroke = abs(float(static(robot.model, F * pattern).u[dof]))
+        from softbot.analyses.harmonic import observe
+
+        stroke = abs(float(observe(static(robot.model, F * pattern).u, dof)))
     return locomotion(
         robot.model,
         freq,
@@ -151,6 +241,31 @@ def response(robot: FrameRobot, freq: np.ndarray, waveform: str | None = None, m
     )
 
 
+def modal_contributions(robot: FrameRobot, n: int = 4) -> list[dict[str, Any]]:
+    """Each mode's static share of the measured stroke, (g·φ)(φ·F)/ω² for the unit drive F: the
+    antisymmetric modes of a symmetric robot under a symmetric drive get exactly nothing."""
+    from softbot.analyses.harmonic import observe, static
+    from softbot.analyses.modes import modes
+
+    ms = modes(robot.model, n=n)
+    F = robot.drive_pattern()
+    g = robot.measure_dof()
+    total = float(observe(static(robot.model, F).u, g))
+    out = []
+    for j in range(len(ms.frequencies_hz)):
+        phi = ms.shapes[j]
+        share = float(observe(phi, g)) * float(phi @ F) / ms.omega[j] ** 2
+        out.append(
+            {
+                "mode": j + 1,
+                "frequency_hz": float(ms.frequencies_hz[j]),
+                "symmetry": ms.symmetry[j],
+                "static_share": share / total if total else float("nan"),
+            }
+        )
+    return out
+
+
 def sweep_outputs(doc: dict[str, Any]) -> dict[str, float | bool]:
     from softbot.analyses.modes import modes
 
@@ -161,6 +276,10 @@ def sweep_outputs(doc: dict[str, Any]) -> dict[str, float | bool]:
         "f2_hz": float(ms.frequencies_hz[1]) if len(ms.frequencies_hz) > 1 else float("nan"),
         "mode1_symmetric": ms.symmetry[0] == "symmetric",
     }
+    if robot.rayleigh_spec is not None:
+        from softbot.models.rayleigh_arch import rayleigh
+
+        out["f_rayleigh_hz"] = rayleigh(robot.rayleigh_model()).frequency_hz
     if robot.drive is not None:
         loc = response(robot, robot.frequencies())
         out.update(

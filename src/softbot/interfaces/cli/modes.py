@@ -1,0 +1,94 @@
+"""``softbot modes ROBOT.toml [--method fem|rayleigh] [--n 5] [--set payload=9g]``: natural frequencies.
+
+JSON: ``frequencies_hz`` (list), ``method``, ``symmetry`` (per mode), ``converged``; with
+``--method rayleigh`` the robot's ``[rayleigh]`` reduced model gives one frequency (its sub-system
+energies are listed too).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from softbot.errors import InputError
+from softbot.interfaces.cli.common import (
+    add_output_options,
+    add_set_option,
+    check_png_path,
+    parse_sets,
+    print_json,
+    print_table,
+)
+from softbot.robots import kind_module, load_robot_file, with_values
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("modes", help="natural frequencies and mode shapes of a frame robot")
+    p.add_argument("robot", metavar="ROBOT.toml")
+    p.add_argument("--method", choices=["fem", "rayleigh"], default="fem")
+    p.add_argument("--n", type=int, default=5, help="how many modes (fem)")
+    add_set_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def load_frame_robot(path: str, sets: list[str]):  # type: ignore[no-untyped-def]
+    doc = with_values(load_robot_file(path), parse_sets(sets))
+    if doc.get("kind") != "frame":
+        kind_module(doc)  # unknown kinds are reported by the registry
+        raise InputError(
+            "kind", f'this command needs a frame robot (kind = "frame"), got {doc.get("kind")!r}'
+        )
+    from softbot.models.frame_robot import load
+
+    return load(doc)
+
+
+def run(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    if args.n < 1:
+        raise InputError("--n", "must be at least 1")
+    robot = load_frame_robot(args.robot, args.set)
+    if args.method == "rayleigh":
+        from softbot.models.rayleigh_arch import rayleigh
+
+        r = rayleigh(robot.rayleigh_model())
+        out = {
+            "frequencies_hz": [r.frequency_hz],
+            "method": r.method,
+            "ratio_dF_dx": r.ratio,
+            "dtheta_per_dx": r.dtheta,
+            "strain_energy_per_dx2": r.strain,
+            "kinetic_energy_per_w2dx2": r.kinetic,
+            "converged": True,
+        }
+        if args.json:
+            print_json(out)
+        else:
+            print(
+                f"{r.method}\nf_n = {r.frequency_hz:.4g} Hz   "
+                f"(dF/dx = {r.ratio:.4f}, dtheta/dx = {r.dtheta:.4g} 1/m)"
+            )
+            print_table(
+                ["sub-system", "U / dx^2 (J/m^2)", "K* / dx^2 (kg)"],
+                [[k, r.strain[k], r.kinetic[k]] for k in r.strain],
+            )
+        if args.plot:
+            raise InputError("--plot", "mode-shape plots need --method fem")
+        return 0
+    from softbot.analyses.modes import modes
+
+    res = modes(robot.model, n=args.n)
+    out = res.as_dict()
+    if args.json:
+        print_json(out)
+    else:
+        print(f"{res.method}; converged: {res.converged} (residual {res.residual:.1e})")
+        print_table(
+            ["mode", "frequency (Hz)", "symmetry"],
+            [[i + 1, f, s] for i, (f, s) in enumerate(zip(res.frequencies_hz, res.symmetry, strict=True))],
+        )
+    if args.plot:
+        from softbot.interfaces.plots_frame import plot_modes
+
+        plot_modes(args.plot, robot.model, res, title=robot.spec.name)
+    return 0

@@ -1,0 +1,73 @@
+"""``softbot response ROBOT.toml --freq 5:30:0.1Hz [--set ...] [--drive sine|square]``: frequency response
+and locomotion speed v = δx·f.
+
+JSON: ``freq_hz``, ``displacement_m`` (stroke per cycle), ``speed_m_s``, ``peak`` {``freq_hz``,
+``speed_m_s``, ``at_edge``}, ``method``, ``drive``, ``drive_force_n``, and ``modes`` (frequency, symmetry and
+static share of the stroke of the lowest modes: the symmetric/antisymmetric argument of the paper).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from softbot.interfaces.cli.common import add_output_options, add_set_option, check_png_path, print_json
+from softbot.interfaces.cli.modes import load_frame_robot
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("response", help="frequency response and locomotion speed of a frame robot")
+    p.add_argument("robot", metavar="ROBOT.toml")
+    p.add_argument("--freq", help="start:stop:step with unit, e.g. 5:30:0.1Hz (default: the file's)")
+    p.add_argument("--drive", choices=["sine", "square"], help="waveform (default: the file's)")
+    p.add_argument("--method", choices=["modal", "direct"], default="modal")
+    p.add_argument("--csv", metavar="FILE.csv", help="write the sweep as CSV")
+    add_set_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from softbot.errors import InputError
+    from softbot.models.frame_robot import modal_contributions, response
+
+    check_png_path(args.plot)
+    if args.csv is not None and not args.csv.lower().endswith(".csv"):
+        raise InputError("--csv", f"{args.csv!r} must end in .csv")
+    robot = load_frame_robot(args.robot, args.set)
+    freq = robot.frequencies(args.freq)
+    loc = response(robot, freq, waveform=args.drive, method=args.method)
+    contrib = modal_contributions(robot, n=4)
+    out = {
+        "freq_hz": loc.freq_hz,
+        "displacement_m": loc.displacement_m,
+        "speed_m_s": loc.speed_m_s,
+        "peak": {"freq_hz": loc.peak_freq_hz, "speed_m_s": loc.peak_speed_m_s, "at_edge": loc.peak_at_edge},
+        "method": loc.method,
+        "drive": loc.drive,
+        "drive_force_n": loc.force_n,
+        "modes": contrib,
+    }
+    if args.csv:
+        from softbot.interfaces.files import atomic_write_text
+
+        lines = ["freq_hz,displacement_m,speed_m_s"] + [
+            f"{f:.6g},{d:.9g},{v:.9g}"
+            for f, d, v in zip(loc.freq_hz, loc.displacement_m, loc.speed_m_s, strict=True)
+        ]
+        atomic_write_text(args.csv, "\n".join(lines) + "\n")
+    if args.json:
+        print_json(out)
+    else:
+        edge = "  (at the edge of the range: no peak inside it)" if loc.peak_at_edge else ""
+        print(f"{loc.method}; drive {loc.drive}, amplitude {loc.force_n:.4g} N for the static stroke")
+        print(f"peak speed {loc.peak_speed_m_s * 100:.3g} cm/s at {loc.peak_freq_hz:.4g} Hz{edge}")
+        for m in contrib:
+            print(
+                f"  mode {m['mode']}: {m['frequency_hz']:.4g} Hz, {m['symmetry']}, "
+                f"static share of the stroke {m['static_share']:+.3f}"
+            )
+    if args.plot:
+        from softbot.interfaces.plots_frame import plot_response
+
+        plot_response(args.plot, loc, contrib, title=robot.spec.name)
+    return 0

@@ -1,0 +1,211 @@
+"""The bristle-robot paper's reduced model: Rayleigh's quotient on six sub-systems (sec. 2.4.1, Eqs.
+2–16) and the Castigliano / virtual-work ratio δF/δx of its Appendix.
+
+Geometry (paper Fig. 11/12, left half, origin O at the centre of the DEA): the arch y(x) = h sin(π(x +
+l/2)/l) (Eq. 1) runs from its foot D (x = −l/2) through E (x = −c l) to the crown F (x = 0); s is the
+arc length from D, the beam's length is L (so DE spans s ∈ [0, L/12], EF s ∈ [L/12, L/2]). B–D is a
+straight segment of length ``L_BD`` continuing the arch's tangent at D outwards and downwards (angle θ
+= atan y'(−l/2)), A–B a horizontal segment of length ``L_AB`` back inwards; both rotate rigidly about D
+by δθ. The DEA D–O is a spring 2k of length l/2.
+
+Assumed mode (Eq. 4): w_x = δx cos(πs/L), w_y = r δx sin(πs/L), with r = δF/δx from the Appendix.
+
+Appendix: with DE rigid, the Castigliano equation δx = X_D/(YI) ∫_{−cl}^{0} y² ds gives X_D = YI δx/Γ,
+and unit-load virtual work with M* = x + l/2 gives δF = X_D/(YI) ∫_{−cl}^{0} y (x + l/2) ds, so
+
+    r = δF/δx = ∫_{−cl}^{0} y (x + l/2) ds / ∫_{−cl}^{0} y² ds          (computed here, not typed in)
+
+Two readings that the paper leaves open are explicit options:
+
+``transverse = "paper"`` takes Eq. 6 literally: w_tr = |w| cos γ, γ = π/2 − α + β with α = atan y'(x),
+    β = atan(w_x/w_y). That is the component of w *along* the arch's tangent (up to sign), not across it,
+    and it gives the paper's 24.29 Hz. It is not a strain energy of the assumed displacement field (it is
+    below the Castigliano minimum ½ (YI/Γ) δx² for the same δx), so the "paper" estimate is no upper bound.
+``transverse = "normal"`` uses the component normal to the arch, w·n, n = (−sin α, cos α): a proper
+    (kinematically admissible) Rayleigh quotient, an upper bound of the same beam model's fundamental.
+
+δθ (not written out in the paper) is the rigid rotation of segment DE implied by W at D and E — the
+Appendix treats DE as rigid and AB, BD "undergo a rigid rotation about point D" with it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from softbot.pytree import static_field
+
+if TYPE_CHECKING:  # the type checker sees a plain dataclass; at run time it is a pytree
+    from dataclasses import dataclass as pytree_dataclass
+else:
+    from softbot.pytree import pytree_dataclass
+
+_GX, _GW = (np.asarray(a) for a in np.polynomial.legendre.leggauss(48))
+
+
+def _gauss(f: Any, a: Any, b: Any) -> Any:
+    x = 0.5 * (b - a) * (jnp.asarray(_GX) + 1.0) + a
+    return 0.5 * (b - a) * jnp.sum(jnp.asarray(_GW) * jax.vmap(f)(x))
+
+
+@pytree_dataclass
+class RayleighArch:
+    """Parameters of the paper's six-sub-system model (SI). Defaults: the paper's stated values."""
+
+    Y: float = 1.172e9
+    width: float = 0.020
+    thickness: float = 1.5e-3
+    l: float = 0.110
+    h: float = 0.025
+    c: float = 0.4255
+    L: float = 0.120
+    mu1: float = 0.0315
+    mu2: float = 0.2983
+    mu3: float = 0.273
+    mu4: float = 0.1181
+    mu5: float = 0.0227
+    k2: float = 59.70  # 2 k_DEA
+    payload: float = 0.0
+    L_AB: float = 0.010  # not stated (Fig. 11): see examples/bristle_robot.md [I2]
+    L_BD: float = 0.010  # not stated (Fig. 11): [I3]
+    transverse: str = static_field(default="paper")
+
+    @property
+    def I(self) -> float:  # noqa: E743
+        return self.width * self.thickness**3 / 12.0
+
+
+# ---------------------------------------------------------------------------------------- geometry
+def _y(p: RayleighArch, x: Any) -> Any:
+    return p.h * jnp.sin(jnp.pi / p.l * (x + p.l / 2))
+
+
+def _dy(p: RayleighArch, x: Any) -> Any:
+    return p.h * jnp.pi / p.l * jnp.cos(jnp.pi / p.l * (x + p.l / 2))
+
+
+def _arc(p: RayleighArch, x: Any) -> Any:
+    """Arc length from D (x = −l/2) to x, by 48-point Gauss–Legendre (smooth integrand: ~1e-15)."""
+    return _gauss(lambda t: jnp.sqrt(1.0 + _dy(p, t) ** 2), -p.l / 2, x)
+
+
+def _x_at_arc(p: RayleighArch, s: float) -> float:
+    x = -p.l / 2 + s  # Newton on arc(x) = s; arc' = sqrt(1 + y'^2)
+    for _ in range(50):
+        step = (float(_arc(p, x)) - s) / math.sqrt(1.0 + float(_dy(p, x)) ** 2)
+        x -= step
+        if abs(step) < 1e-15 * p.l:
+            break
+    return x
+
+
+# ---------------------------------------------------------------------------------------- Appendix
+def castigliano_ratio(p: RayleighArch, rigid_DE: bool = True) -> dict[str, float]:
+    """δF/δx from the Appendix (DE rigid: integrals from x = −cl), with Γ and X_D/δx = YI/Γ."""
+    a = -p.c * p.l if rigid_DE else -p.l / 2
+
+    def ds(x: Any) -> Any:
+        return jnp.sqrt(1.0 + _dy(p, x) ** 2)
+
+    gamma = _gauss(lambda x: _y(p, x) ** 2 * ds(x), a, 0.0)
+    num = _gauss(lambda x: _y(p, x) * (x + p.l / 2) * ds(x), a, 0.0)
+    return {"ratio": float(num / gamma), "Gamma": float(gamma), "stiffness": float(p.Y * p.I / gamma)}
+
+
+# ---------------------------------------------------------------------------------------- Rayleigh
+@dataclass(frozen=True)
+class RayleighResult:
+    frequency_hz: float
+    ratio: float  # δF/δx used in W
+    dtheta: float  # δθ/δx (1/m)
+    strain: dict[str, float]  # U_i / δx² (J/m²)
+    kinetic: dict[str, float]  # K_i / (ω² δx²) (kg)
+    method: str
+
+
+def _shape(p: RayleighArch, r: float, s: Any) -> tuple[Any, Any]:
+    return jnp.cos(jnp.pi * s / p.L), r * jnp.sin(jnp.pi * s / p.L)
+
+
+def _w_tr_of_x(p: RayleighArch, r: float, x: Any) -> Any:
+    """w_tr at the arch point of abscissa x (its arc length s = arc(x) from D)."""
+    s = _arc(p, x)
+    alpha = jnp.arctan(_dy(p, x))
+    wx, wy = _shape(p, r, s)
+    if p.transverse == "paper":
+        beta = jnp.arctan2(wx, wy)  # β = atan(w_x / w_y), w_y ≥ 0 on DF
+        return jnp.sqrt(wx**2 + wy**2) * jnp.cos(jnp.pi / 2 - alpha + beta)
+    return -wx * jnp.sin(alpha) + wy * jnp.cos(alpha)
+
+
+def _d2_ds2(p: RayleighArch, r: float) -> Any:
+    """x -> d²w_tr/ds², by autodiff in x with d/ds = (1/s'(x)) d/dx, s'(x) = sqrt(1 + y'²)."""
+
+    def sp_(x: Any) -> Any:
+        return jnp.sqrt(1.0 + _dy(p, x) ** 2)
+
+    def d1(x: Any) -> Any:
+        return jax.grad(lambda t: _w_tr_of_x(p, r, t))(x) / sp_(x)
+
+    return lambda x: jax.grad(d1)(x) / sp_(x)
+
+
+def rigid_rotation_DE(p: RayleighArch, r: float) -> float:
+    """δθ/δx of segment DE, rigid, from W at D (s = 0) and E (s = L/12)."""
+    sE = p.L / 12
+    xE = float(_x_at_arc(p, sE))
+    dxy = np.array([xE + p.l / 2, float(_y(p, xE))])
+    wD = np.array(_shape(p, r, 0.0), dtype=float)
+    wE = np.array(_shape(p, r, sE), dtype=float)
+    dw = wE - wD
+    return float((dxy[0] * dw[1] - dxy[1] * dw[0]) / (dxy @ dxy))
+
+
+def rayleigh(p: RayleighArch) -> RayleighResult:
+    """f_n = (1/2π) sqrt(Σ U_i / Σ K_i*) over the six sub-systems (per unit δx²)."""
+    if p.transverse not in ("paper", "normal"):
+        raise ValueError(p.transverse)
+    r = castigliano_ratio(p)["ratio"]
+    YI = p.Y * p.I
+    d2 = _d2_ds2(p, r)
+    xa, xb = float(_x_at_arc(p, p.L / 12)), float(_x_at_arc(p, p.L / 2))
+    U1 = 0.5 * YI * float(_gauss(lambda x: d2(x) ** 2 * jnp.sqrt(1.0 + _dy(p, x) ** 2), xa, xb))
+    U5 = 0.5 * p.k2
+
+    def w2(s: Any) -> Any:
+        wx, wy = _shape(p, r, s)
+        return wx**2 + wy**2
+
+    K1 = 0.5 * p.mu1 * float(_gauss(w2, p.L / 12, p.L / 2))
+    K2 = 0.5 * p.mu2 * float(_gauss(w2, 0.0, p.L / 12))
+    th = math.atan(float(_dy(p, -p.l / 2)))
+    dth = rigid_rotation_DE(p, r)
+
+    def bd(xi: Any) -> Any:  # Eq. 12
+        return (1.0 + xi * dth * jnp.sin(th)) ** 2 + (xi * dth * jnp.cos(th)) ** 2
+
+    def ab(eta: Any) -> Any:  # Eq. 10
+        return (1.0 + p.L_BD * dth * jnp.sin(th)) ** 2 + (p.L_BD * dth * jnp.cos(th) - eta * dth) ** 2
+
+    K3 = 0.5 * p.mu3 * float(_gauss(ab, 0.0, p.L_AB))
+    K4 = 0.5 * p.mu4 * float(_gauss(bd, 0.0, p.L_BD))
+    K5 = 0.5 * p.mu5 * (p.l / 2) / 3.0  # Eq. 13: w_x = −δx 2x/l on −l/2 ≤ x ≤ 0
+    K6 = p.payload / 4.0 * float(_shape(p, r, p.L / 2)[1]) ** 2  # Eq. 16
+    strain = {"EF": U1, "DE": 0.0, "AB": 0.0, "BD": 0.0, "DEA": U5, "mass": 0.0}
+    kinetic = {"EF": K1, "DE": K2, "AB": K3, "BD": K4, "DEA": K5, "mass": K6}
+    w2n = sum(strain.values()) / sum(kinetic.values())
+    label = (
+        "Rayleigh quotient, six sub-systems (Eqs. 2-16), Eq. 6 as printed"
+        if p.transverse == "paper"
+        else "Rayleigh quotient, six sub-systems, transverse = normal component (corrected Eq. 6)"
+    )
+    return RayleighResult(math.sqrt(w2n) / (2 * math.pi), r, dth, strain, kinetic, label)
+
+
+def with_payload(p: RayleighArch, payload: float) -> RayleighArch:
+    return replace(p, payload=float(payload))
