@@ -16,7 +16,7 @@ wrinkle, where the energy model no longer holds).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 
 import jax
@@ -24,7 +24,16 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from softbot.analyses.equilibrium import Equilibrium, FixedNewton, Newton, Solver, batched, follow, minimize
+from softbot.analyses.equilibrium import (
+    Equilibrium,
+    FixedNewton,
+    Newton,
+    PathResult,
+    Solver,
+    batched,
+    follow,
+    minimize,
+)
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models import single_block as sb
@@ -92,39 +101,19 @@ def film_flags(theta: Array, voltage: Array, p: blk.BlockParams) -> tuple[Array,
     return E, E > p.E_breakdown, tension <= 0
 
 
-_block_flags = jax.jit(jax.vmap(film_flags, in_axes=(0, 0, None)))
 _chain_flags = jax.jit(jax.vmap(film_flags, in_axes=(0, None, 0)))
 _chain_points = jax.jit(ch.points)
+_METHOD = "newton path-following (local Newton, fold located by bisection + extended system)"
 
 
 def sweep_block(p: blk.BlockParams, voltages: np.ndarray, load: float) -> BendResult:
+    """A single block up a voltage ramp (scalar energy of ``models.single_block``)."""
     path = follow(sb.energy, 0.0, np.asarray(voltages, dtype=float), (jnp.asarray(load), p))
-    th = np.where(path.valid, path.x, np.nan)
-    E, bd, sl = _block_flags(jnp.asarray(np.nan_to_num(th)), jnp.asarray(path.s), p)
-    valid = path.valid
-    tips = np.array(
-        [np.asarray(sb_tip(t, p)) if v else np.full(3, np.nan) for t, v in zip(th, valid, strict=True)]
-    )
-    return BendResult(
-        voltage=path.s,
-        theta=th,
-        converged=valid.copy(),
-        stable=valid.copy(),
-        instability_voltage=path.lost_at,
-        field=np.where(valid, np.asarray(E), np.nan),
-        above_breakdown=np.asarray(bd) & valid,
-        slack=np.asarray(sl) & valid,
-        tip_position=tips,
+    r = _path_result(path, ch.make_chain([p]), np.asarray(path.x)[:, None])
+    return replace(
+        r, theta=r.theta[:, 0], field=r.field[:, 0], above_breakdown=r.above_breakdown[:, 0], slack=r.slack[:, 0],
         centroids=None,
-        method="newton path-following (local Newton, fold located by bisection + extended system)",
     )
-
-
-def sb_tip(theta: float, p: blk.BlockParams) -> np.ndarray:
-    """Tip of a single block standing along +Z, bending toward +X (same kinematics as a chain)."""
-    c = ch.make_chain([p])
-    tips, _, _ = _chain_points(jnp.atleast_1d(jnp.asarray(theta)), c)
-    return np.asarray(tips[-1])
 
 
 def sweep_chain(
@@ -133,13 +122,19 @@ def sweep_chain(
     m = chain.phi.shape[0]
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
     path = follow(ch.energy, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
+    return _path_result(path, chain, np.asarray(path.x))
+
+
+def _path_result(path: PathResult, chain: ch.Chain, x: np.ndarray) -> BendResult:
+    """Positions and film flags at every valid point of a followed branch; NaN / False elsewhere."""
     valid = path.valid
-    th = np.where(valid[:, None], path.x, np.nan)
-    tips = np.full((len(valid), 3), np.nan)
-    mids = np.full((len(valid), m, 3), np.nan)
-    fields = np.full((len(valid), m), np.nan)
-    bd = np.zeros((len(valid), m), dtype=bool)
-    sl = np.zeros((len(valid), m), dtype=bool)
+    K, m = x.shape
+    th = np.where(valid[:, None], x, np.nan)
+    tips = np.full((K, 3), np.nan)
+    mids = np.full((K, m, 3), np.nan)
+    fields = np.full((K, m), np.nan)
+    bd = np.zeros((K, m), dtype=bool)
+    sl = np.zeros((K, m), dtype=bool)
     for k in np.flatnonzero(valid):
         t, c_, _ = _chain_points(jnp.asarray(th[k]), chain)
         tips[k] = np.asarray(t[-1])
@@ -157,7 +152,7 @@ def sweep_chain(
         slack=sl,
         tip_position=tips,
         centroids=mids,
-        method="newton path-following (local Newton, fold located by bisection + extended system)",
+        method=_METHOD,
     )
 
 

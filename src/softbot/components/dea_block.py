@@ -41,19 +41,29 @@ from softbot.pytree import pytree_dataclass
 
 G = 9.80665  # m/s², standard gravity
 
+def _material_defaults() -> dict[str, float]:
+    """E_NiTi, eps_r and E_breakdown from the materials data files (each entry cites its source)."""
+    from softbot.materials import get_material
+
+    niti, film = get_material("NiTi"), get_material("ELASTOSIL_2030")
+    return {
+        "E_NiTi": niti.q("E", "pressure"),
+        "eps_r": film.q("eps_r", "dimensionless"),
+        "E_breakdown": film.q("breakdown_field", "field"),
+    }
+
+
 # The paper's values (Tables 2 and 3) and softbot's documented inferences (module docstring), SI.
 PAPER_DEFAULTS: dict[str, float] = {
-    "E_NiTi": 50.2353e9,
+    **_material_defaults(),
     "A_lambda1": 0.9552307,
     "A_lambda2": 0.910246,
-    "eps_r": 2.0,
     "t0": 50e-6,
     "h_c": 8e-3,
     "h": 8e-3,
     "L_rigid": 2.5e-3,
     "d_cap": 25e-3,
     "block_mass": 3e-3,
-    "E_breakdown": 80e6,
     "stretch_product": 2.5,
 }
 

@@ -76,19 +76,3 @@ def parse_overrides(sets: dict[str, str], allowed: dict[str, tuple[str, str]] | 
         dim = allowed[name][0]
         out[name] = parse_quantity(text, dim, f"--set {name}")
     return out
-
-
-def parse_load(text: str, field: str = "--load") -> float:
-    """A tip load typed as a mass ("3 g": its weight) or a force ("0.03 N"); returns newtons, ≥ 0."""
-    from softbot.components.dea_block import G
-
-    try:
-        value = parse_quantity(text, "mass", field) * G
-    except InputError:
-        try:
-            value = parse_quantity(text, "force", field)
-        except InputError:
-            raise InputError(field, f"cannot read {text!r} as a mass (e.g. '3 g') or a force (e.g. '0.03 N')") from None
-    if value < 0:
-        raise InputError(field, f"must be >= 0, got {text!r}")
-    return value
