@@ -50,9 +50,11 @@ def rot_y(a: Array) -> Array:
 
 
 def rot_zy(phi: Array, theta: Array) -> Array:
-    """Rz(φ) Ry(θ) as one matrix (fewer operations to differentiate than the product)."""
+    """Rz(φ) Ry(θ) as one matrix; vectorised: arrays of shape S give matrices of shape S + (3, 3)."""
     cp, sp, ct, st = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta)
-    return jnp.stack([cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, jnp.zeros_like(st), ct]).reshape(3, 3)
+    z = jnp.zeros_like(st)
+    m = jnp.stack([cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, z, ct], axis=-1)
+    return m.reshape(jnp.shape(st) + (3, 3))
 
 
 def chain_points(
@@ -62,17 +64,19 @@ def chain_points(
 
     ``length`` is the per-block centreline length D_m(θ_m). ``base_rotation`` orients the first block
     (identity: the chain starts along +Z).
+
+    Written over whole arrays (all arcs and local rotations at once, then the running product of the
+    frames): the Hessians the solvers take of this compile to a few hundred XLA operations instead of
+    thousands of scalar ones, which is what makes a chain solve fast on a CPU.
     """
-    # unrolled: chains are short, and an unrolled loop compiles and differentiates (twice, for
-    # Hessians) much faster than a lax.scan
-    R = jnp.eye(3) if base_rotation is None else base_rotation
-    P = jnp.zeros(3)
-    tips, mids, frames = [], [], []
-    for m in range(theta.shape[0]):
-        th, ph, Dm = theta[m], phi[m], length[m]
-        frames.append(R)
-        mids.append(P + R @ arc_point(Dm, th, ph, 0.5))
-        P = P + R @ arc_point(Dm, th, ph, 1.0)
-        tips.append(P)
-        R = R @ rot_zy(ph, th)
-    return jnp.stack(tips), jnp.stack(mids), jnp.stack(frames)
+    R0 = jnp.eye(3) if base_rotation is None else base_rotation
+    local = rot_zy(phi, theta)  # (M,3,3): frame of block m+1 relative to block m
+    frames = [R0]
+    for m in range(theta.shape[0] - 1):
+        frames.append(frames[-1] @ local[m])
+    R = jnp.stack(frames)
+    d_tip = jnp.sum(R * arc_point(length, theta, phi, 1.0)[:, None, :], axis=-1)
+    d_mid = jnp.sum(R * arc_point(length, theta, phi, 0.5)[:, None, :], axis=-1)
+    tips = jnp.cumsum(d_tip, axis=0)
+    mids = tips - d_tip + d_mid
+    return tips, mids, R
