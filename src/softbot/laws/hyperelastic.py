@@ -20,13 +20,13 @@ class Ogden:
     alpha: Array  # (N,)
 
     def density(self, l1: Array, l2: Array) -> Array:
-        # powers via exp(α log λ): one log per stretch, shared by every term
+        # λ^α as exp(α log λ), and λ3^α = 1/(λ1^α λ2^α): N exponentials per stretch, none for λ3
+        # (this law sits in the innermost loop of every batched solve)
         a = jnp.asarray(self.alpha)
         m = jnp.asarray(self.mu)
-        ll1, ll2 = jnp.log(l1), jnp.log(l2)
-        ll3 = -(ll1 + ll2)
-        terms = jnp.exp(a * ll1[..., None]) + jnp.exp(a * ll2[..., None]) + jnp.exp(a * ll3[..., None]) - 3.0
-        return jnp.sum(m / a * terms, axis=-1)
+        p1 = jnp.exp(a * jnp.log(l1)[..., None])
+        p2 = jnp.exp(a * jnp.log(l2)[..., None])
+        return jnp.sum(m / a * (p1 + p2 + 1.0 / (p1 * p2) - 3.0), axis=-1)
 
     @property
     def shear_modulus(self) -> Array:

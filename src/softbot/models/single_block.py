@@ -7,6 +7,7 @@ so a one-block chain must agree with this to round-off — which the tests check
 
 from __future__ import annotations
 
+import jax.numpy as jnp
 from jax import Array
 
 from softbot.components import dea_block as blk
@@ -16,8 +17,9 @@ from softbot.models.kinematics import _sinc
 def heights(theta: Array, p: blk.BlockParams) -> tuple[Array, Array]:
     """Z of the block's centroid and of its tip for a block standing along +Z."""
     Dm = p.L + 2.0 * p.L_rigid - p.h * theta
-    zc = Dm * 0.5 * _sinc(0.5 * theta)  # (Dm/θ) sin(θ/2)
-    zt = Dm * _sinc(theta)  # (Dm/θ) sin θ
+    half = 0.5 * _sinc(0.5 * theta)  # sin(θ/2)/θ
+    zc = Dm * half  # (Dm/θ) sin(θ/2)
+    zt = Dm * 2.0 * half * jnp.cos(0.5 * theta)  # (Dm/θ) sin θ, from the half angle: one sin, one cos
     return zc, zt
 
 
