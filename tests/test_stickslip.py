@@ -160,7 +160,8 @@ def test_ground_contact_lift_off_and_touch_down():
 
     def run(amp):
         system = ss.ContactSystem(
-            mass=jnp.array([mf, mf, mb]), friction=ex.friction(0.5, 0.5, 0.5, 0.5), params=P(jnp.asarray(amp)),
+            mass=jnp.array([mf, mf, mb]), friction=ex.friction(0.5, 0.5, 0.5, 0.5),
+            params=P(jnp.asarray(amp)),
             force=force, tangent_dof=(1,), normal_dof=(0,),
         )
         x0 = jnp.array([0.0, 0.0, -mb * ex.G / k])

@@ -147,7 +147,9 @@ def two_feet(
     )
 
 
-def two_feet_numpy(stroke: float, omega: float, stiffness: float, damping: float, normal: float) -> tuple[Any, Any]:
+def two_feet_numpy(
+    stroke: float, omega: float, stiffness: float, damping: float, normal: float
+) -> tuple[Any, Any]:
     def force(t: float, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         u = stroke * np.sin(omega * t)
         er = stiffness * (x[0] + u - x[2]) + damping * (v[0] - v[2])

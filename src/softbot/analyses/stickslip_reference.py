@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -44,7 +45,7 @@ def reference_simulate(
     atol: float = 1e-13,
     max_events: int = 200_000,
 ) -> ReferenceResult:
-    """Integrate from ``t_eval[0]`` to ``t_eval[-1]``; ``friction`` = (mu_s_fwd, mu_s_bwd, mu_k_fwd, mu_k_bwd)."""
+    """Integrate over ``t_eval``; ``friction`` = (mu_s_fwd, mu_s_bwd, mu_k_fwd, mu_k_bwd)."""
     msf, msb, mkf, mkb = (np.broadcast_to(np.asarray(c, float), (len(tangent_dof),)) for c in friction)
     m = np.asarray(mass, float)
     n = len(m)
@@ -86,7 +87,7 @@ def reference_simulate(
             a[td] += fr
             return np.concatenate([vv, a / m])
 
-        evs = []
+        evs: list[tuple[int, str, Any]] = []
         for c in range(len(td)):
             i = int(td[c])
             if mode[c] != 0:
