@@ -22,7 +22,9 @@ from typing import Any
 
 from softbot.errors import InputError
 
-ROBOT_KINDS: dict[str, str] = {}
+ROBOT_KINDS: dict[str, str] = {
+    "crawler": "softbot.models.crawler",
+}
 
 
 def load_robot_file(path: str | Path) -> dict[str, Any]:

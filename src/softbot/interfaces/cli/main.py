@@ -20,6 +20,8 @@ COMMANDS: list[str] = [
     "table",
     "grasp",
     "calibrate",
+    "walk",
+    "sweep",
     "reproduce",
     "demo",
 ]

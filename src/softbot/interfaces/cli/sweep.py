@@ -1,0 +1,94 @@
+"""``softbot sweep ROBOT.toml --over NAME=RANGE [...] [--set ...] [--out FILE.nc|.csv] [--plot P.png]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from softbot.errors import InputError
+from softbot.interfaces.cli.common import (
+    add_output_options,
+    add_set_option,
+    check_png_path,
+    parse_sets,
+    print_json,
+    print_table,
+)
+from softbot.robots import kind_module, load_robot_file, with_values
+from softbot.studies import sweep as sw
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sweep", help="N-D parameter sweep over any numeric field of a robot file")
+    p.add_argument("robot", metavar="ROBOT.toml")
+    p.add_argument(
+        "--over", action="append", default=[], metavar="NAME=RANGE",
+        help="an axis: start:stop:step or a,b,c with a unit (e.g. leg_length=40:70:10mm); repeatable",
+    )
+    p.add_argument("--out", metavar="FILE.nc|FILE.csv", help="write the labelled result (CSV: one axis only)")
+    p.add_argument("--output", help="which output to plot (default: the first two)")
+    add_set_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    if not args.over:
+        raise InputError("--over", "give at least one axis, e.g. --over leg_length=40:70:10mm")
+    if args.out is not None and not args.out.lower().endswith((".nc", ".csv")):
+        raise InputError("--out", f"{args.out!r} must end in .nc (NetCDF) or .csv (one axis)")
+    if args.out is not None and args.out.lower().endswith(".csv") and len(args.over) != 1:
+        raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
+    doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
+    kind_module(doc)  # an unknown kind is refused before any work
+    axes = [sw.parse_axis(doc, item) for item in args.over]
+    result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json))
+    if args.output is not None and args.output not in result.outputs:
+        raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
+    if args.out:
+        if args.out.lower().endswith(".csv"):
+            sw.write_csv(result, args.out)
+        else:
+            sw.write_netcdf(result, args.out)
+    if args.plot:
+        sw.plot_sweep(result, args.plot, args.output)
+    if args.json:
+        print_json(result.as_json())
+    else:
+        names = list(result.outputs)
+        rows = []
+        import itertools
+
+        import numpy as np
+
+        for idx in itertools.product(*(range(len(a.values)) for a in axes)):
+            row: list[object] = [f"{a.values[i]:g}" for a, i in zip(axes, idx, strict=True)]
+            for k in names:
+                v = result.outputs[k][idx]
+                row.append(None if np.isnan(v) else (bool(v > 0.5) if k in result.bool_outputs else float(v)))
+            row.append(str(result.reasons[idx]) or "")
+            rows.append(row)
+        heads = [f"{a.name} [{a.unit}]" if a.unit else a.name for a in axes] + names + ["failed because"]
+        print_table(heads, rows, title=f"sweep: {result.robot}")
+        nfail = int(result.failed.sum())
+        if nfail:
+            print(f"{nfail} of {result.failed.size} points failed (reasons above)")
+        if args.out:
+            print(f"wrote {args.out}")
+    return 0
+
+
+def _progress_bar(quiet_stdout: bool):  # type: ignore[no-untyped-def]
+    from tqdm import tqdm
+
+    bar: dict[str, tqdm] = {}
+
+    def update(done: int, total: int) -> None:
+        if "b" not in bar:
+            bar["b"] = tqdm(total=total, desc="sweep", unit="pt", file=sys.stderr, leave=False)
+        bar["b"].update(1)
+        if done == total:
+            bar["b"].close()
+
+    return update
