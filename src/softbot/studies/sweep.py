@@ -80,6 +80,13 @@ def parse_axis(doc: dict[str, Any], item: str) -> Axis:
         texts: tuple[Any, ...] = tuple(int(round(v)) if is_int else float(v) for v in values)
         return Axis(name=name, path=path, values=values, unit="", texts=texts)
     dim = _dimension_of(unit, field)
+    if isinstance(current, str):
+        try:
+            now = Q_(current)
+        except Exception:
+            now = None  # a word such as "peak": nothing to compare the unit with
+        if isinstance(now, type(Q_(1.0, "m"))) and now.dimensionality != Q_(1.0, unit).dimensionality:
+            raise InputError(field, f"unit {unit!r} does not fit field {path} (now {current!r})")
     if isinstance(current, int | float) and not isinstance(current, bool):
         raise InputError(field, f"field {path} is a plain number (now {current!r}); give the axis no unit")
     si = parse_range(spec, dim, field)

@@ -1,0 +1,138 @@
+"""The general sweep: any numeric field of any robot kind, labelled N-D output, failures recorded."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import softbot  # noqa: F401
+from softbot import robots
+from softbot.errors import InputError
+from softbot.interfaces.cli import main as cli_main
+from softbot.units import parse_quantity
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
+
+FAKE = """
+kind = "fake"
+name = "fake robot"
+count = 3
+[geometry]
+width = "2 mm"
+angle = "10 deg"
+[other]
+gain = 1.5
+"""
+
+
+def _fake_outputs(doc):
+    w = parse_quantity(doc["geometry"]["width"], "length", "geometry.width")
+    a = parse_quantity(doc["geometry"]["angle"], "angle", "geometry.angle")
+    if w > 0.0045:
+        raise InputError("geometry.width", "too wide for the fake robot")
+    gain = parse_quantity(doc["other"]["gain"], "dimensionless", "other.gain")
+    count = parse_quantity(doc["count"], "dimensionless", "count")
+    return {"area_mm": w * 1e3 * gain * count, "angle_deg": np.degrees(a), "wide": w > 0.0025}
+
+
+@pytest.fixture
+def cli(monkeypatch):
+    present = [c for c in cli_main.COMMANDS if importlib.util.find_spec(f"softbot.interfaces.cli.{c}")]
+    monkeypatch.setattr(cli_main, "COMMANDS", present)
+    module = types.ModuleType("softbot_fake_kind")
+    module.sweep_outputs = _fake_outputs  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "softbot_fake_kind", module)
+    monkeypatch.setitem(robots.ROBOT_KINDS, "fake", "softbot_fake_kind")
+    return cli_main.main
+
+
+@pytest.fixture
+def fake(tmp_path):
+    p = tmp_path / "fake.toml"
+    p.write_text(FAKE)
+    return p
+
+
+def test_two_axis_json_in_axis_order_with_a_failed_point(cli, capsys, fake):
+    args = ["sweep", str(fake), "--over", "width=2:5:1mm", "--over", "angle=10,20deg", "--set", "gain=2", "--json"]
+    assert cli(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["axes"] == {"width": [2.0, 3.0, 4.0, 5.0], "angle": [10.0, 20.0]}
+    assert out["units"] == {"width": "mm", "angle": "deg"}
+    area = out["area_mm"]
+    assert len(area) == 4 and all(len(r) == 2 for r in area)
+    for i, w in enumerate([2, 3, 4]):
+        assert area[i] == [pytest.approx(w * 2 * 3)] * 2
+    assert out["angle_deg"][0] == [pytest.approx(10.0), pytest.approx(20.0)]
+    assert out["wide"][0] == [False, False] and out["wide"][1] == [True, True]
+    # 5 mm fails in the model: recorded with its reason, the rest finished
+    assert area[3] == [None, None]
+    assert out["failed"][3] == [True, True] and out["failed"][2] == [False, False]
+    assert "too wide" in out["reason"][3][0]
+    assert len(out["failures"]) == 2
+
+
+def test_netcdf_is_labelled_and_reads_back(cli, capsys, fake, tmp_path):
+    nc = tmp_path / "out.nc"
+    png = tmp_path / "out.png"
+    assert cli(["sweep", str(fake), "--over", "count=1,2,3", "--over", "width=2,3mm", "--out", str(nc),
+                "--plot", str(png)]) == 0
+    ds = xr.open_dataset(nc, engine="scipy")
+    assert list(ds["area_mm"].dims) == ["count", "width"]
+    assert ds["width"].attrs["units"] == "mm" and ds["width"].attrs["field"] == "geometry.width"
+    assert np.allclose(ds["area_mm"].values, np.outer([1, 2, 3], [2, 3]) * 1.5)
+    assert int(ds["failed"].sum()) == 0
+    ds.close()
+    assert png.stat().st_size > 1000
+
+
+def test_csv_for_one_axis(cli, capsys, fake, tmp_path):
+    csv = tmp_path / "out.csv"
+    assert cli(["sweep", str(fake), "--over", "width=1,3,6mm", "--out", str(csv)]) == 0
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("width [mm],area_mm [mm],")
+    assert len(lines) == 4
+    assert lines[3].split(",")[-2] == "true" and "too wide" in lines[3]
+
+
+@pytest.mark.parametrize(
+    "over,extra,needle",
+    [
+        (["width"], [], "--over"),
+        (["nothing=1,2mm"], [], "nothing"),
+        (["width=1,2deg"], [], "width"),
+        (["gain=1,2mm"], [], "gain"),
+        (["width=1,2"], [], "width"),
+        (["count=1.5,2"], [], "count"),
+        (["width=3:1:1mm"], [], "width"),
+        (["width=1,2mm", "angle=1,2deg"], ["--out", "x.csv"], "--out"),
+        (["width=1,2mm"], ["--out", "x.txt"], "--out"),
+        (["width=1,2mm"], ["--set", "gain"], "--set"),
+    ],
+)
+def test_bad_input_one_line_exit_2(cli, capsys, fake, over, extra, needle):
+    args = ["sweep", str(fake)]
+    for o in over:
+        args += ["--over", o]
+    assert cli(args + extra) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err and "Traceback" not in err
+
+
+def test_crawler_sweep_records_unmeasured_spike_angle_and_finishes(cli, capsys, tmp_path):
+    png = tmp_path / "spikes.png"
+    assert cli(["sweep", str(EXAMPLE), "--over", "spike_angle=30,35,60deg", "--set", "frequency=240Hz",
+                "--set", "cycles=12", "--set", "measure_cycles=4", "--json", "--plot", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["failed"] == [False, True, False]
+    assert out["speed_mm_s"][1] is None and out["speed_mm_s"][0] > out["speed_mm_s"][2] > 0
+    assert "no measured friction for 35 deg" in out["reason"][1]
+    assert isinstance(out["lift_off"][0], bool)
+    assert png.exists()
