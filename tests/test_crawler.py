@@ -92,7 +92,8 @@ def test_speed_falls_as_leg_angle_grows_at_each_resonance(doc):
 
 
 def _speeds_by_spike_angle(doc):
-    return [cr.walk(crawler(doc, spike_angle=f"{a} deg", frequency="resonance")).speed_mm_s for a in (30, 40, 50, 60)]
+    walks = [cr.walk(crawler(doc, spike_angle=f"{a} deg", frequency="resonance")) for a in (30, 40, 50, 60)]
+    return [w.speed_mm_s for w in walks]
 
 
 def test_spike_angle_extremes_ordered_as_friction_difference(doc):

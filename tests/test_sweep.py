@@ -61,7 +61,8 @@ def fake(tmp_path):
 
 
 def test_two_axis_json_in_axis_order_with_a_failed_point(cli, capsys, fake):
-    args = ["sweep", str(fake), "--over", "width=2:5:1mm", "--over", "angle=10,20deg", "--set", "gain=2", "--json"]
+    args = ["sweep", str(fake), "--over", "width=2:5:1mm", "--over", "angle=10,20deg", "--set", "gain=2"]
+    args.append("--json")
     assert cli(args) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["axes"] == {"width": [2.0, 3.0, 4.0, 5.0], "angle": [10.0, 20.0]}

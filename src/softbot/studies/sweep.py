@@ -81,6 +81,7 @@ def parse_axis(doc: dict[str, Any], item: str) -> Axis:
         return Axis(name=name, path=path, values=values, unit="", texts=texts)
     dim = _dimension_of(unit, field)
     if isinstance(current, str):
+        now: Any
         try:
             now = Q_(current)
         except Exception:
