@@ -44,8 +44,14 @@ def reference_simulate(
     rtol: float = 1e-10,
     atol: float = 1e-13,
     max_events: int = 200_000,
+    max_step: float | None = None,
 ) -> ReferenceResult:
-    """Integrate over ``t_eval``; ``friction`` = (mu_s_fwd, mu_s_bwd, mu_k_fwd, mu_k_bwd)."""
+    """Integrate over ``t_eval``; ``friction`` = (mu_s_fwd, mu_s_bwd, mu_k_fwd, mu_k_bwd).
+
+    ``max_step`` bounds the solver's step (default: 1/50 of the spacing of ``t_eval``). It matters:
+    while everything sticks the state may not change at all, the error control then takes huge
+    steps, and an event function that rises and falls within one step would be missed.
+    """
     msf, msb, mkf, mkb = (np.broadcast_to(np.asarray(c, float), (len(tangent_dof),)) for c in friction)
     m = np.asarray(mass, float)
     n = len(m)
@@ -73,6 +79,8 @@ def reference_simulate(
     out_x: list[np.ndarray] = []
     events = 0
     pending = np.asarray(t_eval, float)
+    if max_step is None:
+        max_step = (t_end - t) / (50.0 * max(len(pending) - 1, 1))
 
     while True:
         mode = modes.copy()
@@ -117,7 +125,7 @@ def reference_simulate(
 
         seg_eval = pending[(pending >= t) & (pending <= t_end)]
         sol = solve_ivp(
-            rhs, (t, t_end), np.concatenate([x, v]), method="DOP853", rtol=rtol, atol=atol,
+            rhs, (t, t_end), np.concatenate([x, v]), method="DOP853", rtol=rtol, atol=atol, max_step=max_step,
             events=[e for _, _, e in evs] or None, dense_output=True,
         )
         if sol.status < 0:
