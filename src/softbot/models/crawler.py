@@ -511,7 +511,7 @@ def walk_many(crawler: Crawler, frequencies: np.ndarray, voltage: float | np.nda
             WalkResult(
                 frequency_hz=float(f),
                 voltage_v=float(U),
-                speed_mm_s=step * f * 1e3,
+                speed_mm_s=float(step * f * 1e3),
                 step_um=step * 1e6,
                 lift_off=bool(out["airborne_fraction"][i] > 0),
                 airborne_fraction=float(out["airborne_fraction"][i]),

@@ -12,6 +12,7 @@ from softbot.errors import InputError
 
 REPRODUCTIONS: dict[str, str] = {
     "building-blocks": "softbot.studies.reproduce.building_blocks",
+    "piezo-crawler": "softbot.studies.reproduce.piezo_crawler",
 }
 
 
