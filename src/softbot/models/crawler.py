@@ -257,12 +257,17 @@ class Crawler:
     spec: CrawlerSpec
     beam: pp.BeamSection
     K: np.ndarray  # 2x2 stiffness of the right foot relative to the body [N/m]
-    body_mass: float
-    foot_mass: float  # lumped, per foot
-    total_mass: float
+    body_mass: float  # inertia of the body coordinates [kg]
+    foot_mass: float  # inertia of each foot's coordinates [kg]
+    total_mass: float  # the robot's real mass [kg]
+    body_weight: float  # real masses that gravity pulls on [kg]
+    foot_weight: float
     modes_hz: np.ndarray  # lumped linear modes, feet on the ground and free to slide
-    resonance_hz: float  # the mode that moves the feet apart most (the working mode)
+    resonance_hz: float  # the working mode: upper symmetric mode, feet on the ground (bending, feet spread)
     omega_max: float  # highest lumped frequency with feet held [rad/s], sets the time step
+    mass_model: str  # how the mass was split between body and feet
+    fem_modes_hz: tuple[float, ...] | None = None  # frame FEM, symmetric, feet sliding
+    fem_held_modes_hz: tuple[float, ...] | None = None  # frame FEM, symmetric, feet held
 
 
 def build(spec: CrawlerSpec) -> Crawler:
@@ -279,12 +284,61 @@ def build(spec: CrawlerSpec) -> Crawler:
     foot = spec.foot_mass + TIP_MASS_FRACTION * leg_mass
     body = float(spec.patch.mass) + rho_a * spec.beam_length + 2 * (1 - TIP_MASS_FRACTION) * leg_mass
     total = body + 2 * foot
-    modes, res = _lumped_modes(K, body, foot, feet_held=False)
+    body_weight, foot_weight = body, foot
+    mass_model = "Rayleigh: 33/140 of each leg at its foot (frame FEM not available)"
+    fem = None
+    from softbot.models import crawler_frame
+
+    if crawler_frame.available():
+        fem = crawler_frame.frame_modes(_Partial(spec, beam))
+        matched = _match_working_mode(K, body, fem.working_hz)
+        if matched is not None:
+            foot = matched
+            mass_model = (
+                f"foot inertia {foot * 1e3:.3g} g per foot, chosen so that the lumped working mode equals "
+                f"the frame FEM's ({fem.working_hz:.4g} Hz; the legs' distributed mass); gravity acts on "
+                "the real masses"
+            )
+        else:
+            mass_model = "Rayleigh: 33/140 of each leg at its foot (no foot inertia matches the FEM mode)"
+    modes, _ = _lumped_modes(K, body, foot, feet_held=False)
     held, _ = _lumped_modes(K, body, foot, feet_held=True)
+    res = _symmetric_working_hz(K, body, foot)
     return Crawler(
         spec=spec, beam=beam, K=K, body_mass=body, foot_mass=foot, total_mass=total,
+        body_weight=body_weight, foot_weight=foot_weight,
         modes_hz=modes, resonance_hz=res, omega_max=float(2 * np.pi * max(np.max(held), np.max(modes))),
+        mass_model=mass_model,
+        fem_modes_hz=None if fem is None else tuple(float(f) for f in fem.sliding_hz),
+        fem_held_modes_hz=None if fem is None else tuple(float(f) for f in fem.held_hz),
     )
+
+
+@dataclass(frozen=True)
+class _Partial:
+    spec: CrawlerSpec
+    beam: pp.BeamSection
+
+
+def _symmetric_working_hz(K: np.ndarray, mb: float, mf: float) -> float:
+    """Upper symmetric mode (feet spreading) of body height Z and spread s, feet on the ground."""
+    Ks = 2.0 * np.array([[K[1, 1], -K[0, 1]], [-K[0, 1], K[0, 0]]])
+    Ms = np.diag([mb, 2.0 * mf])
+    w2 = np.linalg.eigvalsh(np.linalg.solve(np.sqrt(Ms), np.linalg.solve(np.sqrt(Ms), Ks).T))
+    return float(np.sqrt(max(w2[-1], 0.0)) / (2 * np.pi))
+
+
+def _match_working_mode(K: np.ndarray, body: float, target_hz: float) -> float | None:
+    """The foot inertia that puts the lumped working mode at ``target_hz`` (the body's kept)."""
+    from scipy.optimize import brentq
+
+    def g(mf: float) -> float:
+        return _symmetric_working_hz(K, body, mf) - target_hz
+
+    lo, hi = 1e-5 * body, 100.0 * body
+    if g(lo) * g(hi) > 0:
+        return None
+    return float(brentq(g, lo, hi, xtol=1e-12 * body))
 
 
 def _mirror(K: np.ndarray) -> np.ndarray:
@@ -329,13 +383,15 @@ class DriveParams:
     w: Any  # free foot displacement amplitude, upwards [m]
     mb: Any
     mf: Any
+    gb: Any  # body mass gravity pulls on
+    gf: Any  # foot mass gravity pulls on
 
 
 def _forces(t: Any, x: Any, v: Any, p: DriveParams) -> Any:
     s, c = jnp.sin(p.omega * t), jnp.cos(p.omega * t)
     K = p.K
     Kl = K * jnp.array([[1.0, -1.0], [-1.0, 1.0]])  # the left leg is the mirror image
-    pre = jnp.array([0.0, -0.5 * p.mb * G])  # each leg pushes its foot down with half the body weight
+    pre = jnp.array([0.0, -0.5 * p.gb * G])  # each leg pushes its foot down with half the body weight
     # right: spring deformation relative to the driven rest position (outwards = +x)
     dr = jnp.stack([x[3] - x[0] - p.u * s, x[5] - x[1] - p.w * s])
     vr = jnp.stack([v[3] - v[0] - p.u * p.omega * c, v[5] - v[1] - p.w * p.omega * c])
@@ -346,11 +402,11 @@ def _forces(t: Any, x: Any, v: Any, p: DriveParams) -> Any:
     fl = -Kl @ (dl + p.beta * vl) + pre
     return jnp.stack([
         -(fr[0] + fl[0]),
-        -(fr[1] + fl[1]) - p.mb * G,
+        -(fr[1] + fl[1]) - p.gb * G,
         fl[0],
         fr[0],
-        fl[1] - p.mf * G,
-        fr[1] - p.mf * G,
+        fl[1] - p.gf * G,
+        fr[1] - p.gf * G,
     ])
 
 
@@ -367,6 +423,8 @@ class CrawlerArrays:
     beta: Any
     mb: Any
     mf: Any
+    gb: Any
+    gf: Any
     mu: Any  # (4,) mu_s_fwd, mu_s_bwd, mu_k_fwd, mu_k_bwd
 
 
@@ -383,6 +441,8 @@ def arrays(crawler: Crawler) -> CrawlerArrays:
         beta=f(2 * spec.damping_ratio / (2 * np.pi * crawler.resonance_hz)),
         mb=f(crawler.body_mass),
         mf=f(crawler.foot_mass),
+        gb=f(crawler.body_weight),
+        gf=f(crawler.foot_weight),
         mu=f(spec.friction),
     )
 
@@ -410,7 +470,7 @@ def system(a: CrawlerArrays, frequency: Any, voltage: Any) -> ss.ContactSystem:
     return ss.ContactSystem(
         mass=jnp.stack([a.mb, a.mb, a.mf, a.mf, a.mf, a.mf]),
         friction=fr,
-        params=DriveParams(K=a.K, beta=a.beta, omega=omega, u=u, w=w, mb=a.mb, mf=a.mf),
+        params=DriveParams(K=a.K, beta=a.beta, omega=omega, u=u, w=w, mb=a.mb, mf=a.mf, gb=a.gb, gf=a.gf),
         force=_forces,
         tangent_dof=(2, 3),
         normal_dof=(4, 5),
@@ -563,9 +623,8 @@ def _with_trajectories(crawler: Crawler, res: WalkResult, last_cycles: int = 3) 
     traj = {"t_ms": (ts * 1e3).tolist()}
     for j, name in enumerate(DOFS):
         traj[f"{name}_um"] = (xs[:, j] * 1e6).tolist()
-    traj["centre_of_mass_x_um"] = (
-        (crawler.body_mass * xs[:, 0] + crawler.foot_mass * (xs[:, 2] + xs[:, 3])) / crawler.total_mass * 1e6
-    ).tolist()
+    com = (crawler.body_weight * xs[:, 0] + crawler.foot_weight * (xs[:, 2] + xs[:, 3])) / crawler.total_mass
+    traj["centre_of_mass_x_um"] = (com * 1e6).tolist()
     return WalkResult(**{**res.as_dict(), "trajectories": traj})
 
 

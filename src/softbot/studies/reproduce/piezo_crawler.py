@@ -71,7 +71,9 @@ def run() -> list[Row]:
                     abs(w.step_um - 60.0) <= 30.0, f"{design}; paper: mean step 59.73 um (Fig. 9)"))
     rows.append(Row("first resonance of the fastest prototype", 240.0, s["best_crawler"].resonance_hz, "Hz",
                     "±50 %", abs(s["best_crawler"].resonance_hz - 240.0) <= 120.0,
-                    "lumped working mode (feet spreading); the paper drives at 240 Hz 'on resonance'"))
+                    "working mode (frame bending, feet spreading, feet on the ground): "
+                    + ("the frame FEM's; " if s["best_crawler"].fem_modes_hz else "lumped model's; ")
+                    + "the paper drives at 240 Hz 'on resonance'"))
     speeds, volts, lifts = s["volt_speeds"], s["volts"], s["volt_lift"]
     ref = speeds[int(np.argmin(np.abs(volts - 120.0)))]
     moving = volts[speeds > 0.01 * max(ref, 1e-12)]
