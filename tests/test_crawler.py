@@ -171,3 +171,37 @@ def test_walk_bad_input_one_line_exit_2(cli, capsys, args, needle):
 def test_walk_missing_file_exit_2(cli, capsys, tmp_path):
     assert cli(["walk", str(tmp_path / "nope.toml")]) == 2
     assert "no such robot file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("ratio", [0.5, 1.6])
+def test_eq7_consistent_form_against_the_engine(ratio):
+    """A body on a vertical spring whose rest height is driven: below and above its resonance."""
+    import jax
+    import jax.numpy as jnp
+
+    from softbot.analyses import stickslip as ss
+    from softbot.analyses import stickslip_examples as ex
+    from softbot.pytree import pytree_dataclass
+
+    k, m, p = 2.0e3, 5e-3, 1e-6
+    w = ratio * math.sqrt(k / m)
+    q = cs.body_vertical_amplitude(k, m, p, w)
+    assert (q > p) if ratio < 1 else (q < 0)  # in phase below resonance, in anti-phase above
+
+    @pytree_dataclass
+    class P:
+        w: object
+
+    def force(t, x, v, prm):
+        return jnp.stack([-k * (x[0] - p * jnp.sin(prm.w * t)), 0.0 * x[1]])
+
+    system = ss.ContactSystem(
+        mass=jnp.array([m, m]), friction=ex.friction(1.0, 1.0, 1.0, 1.0), params=P(jnp.asarray(w)),
+        force=force, tangent_dof=(1,), normal_dof=(-1,), normal_force=lambda t, x, v, prm: jnp.ones(1),
+    )
+    n = 4000
+    period = 2 * math.pi / w
+    state = ss.init_fn(system, jnp.zeros(2), jnp.array([q * w, 0.0]))  # on the particular solution
+    _, ts, xs = jax.jit(ss.simulate_dense, static_argnums=(3,))(system, state, period / n, 2 * n)
+    y = np.asarray(xs[:, 0])
+    assert np.max(np.abs(y)) == pytest.approx(abs(q), rel=5e-3)

@@ -90,3 +90,11 @@ def foot_compliance(
             n = t.copy()
             C += 0.5 * length * (np.outer(m, m) / EI + np.outer(n, n) / EA)
     return C
+
+
+def body_vertical_amplitude(k_y: float, mass: float, drive_amplitude: float, omega: float) -> float:
+    """Eq. 7 in its consistent form: a body on legs of vertical stiffness ``k_y`` whose rest height the
+    frame's bending moves by ``p sin(wt)`` (``m y'' = -k_y (y - y0)``) responds, undamped, as
+    ``y = k_y p sin(wt) / (k_y - m w^2)``. The paper prints ``/(k_y + m w^2)`` (no resonance at all);
+    from its own Eq. 6 the denominator is ``k_y - m w^2``."""
+    return k_y * drive_amplitude / (k_y - mass * omega**2)

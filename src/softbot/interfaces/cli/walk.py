@@ -68,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     out["robot"] = str(doc.get("name", args.robot))
     out["mass_g"] = model.total_mass * 1e3
     out["modes_hz"] = [float(f) for f in model.modes_hz]
+    out["fem_modes_hz"] = None if model.fem_modes_hz is None else list(model.fem_modes_hz)
+    out["mass_model"] = model.mass_model
     if not args.trajectories:
         out.pop("trajectories", None)
     if args.plot:
@@ -82,6 +84,10 @@ def run(args: argparse.Namespace) -> int:
         )]
         print_table(["quantity", "value"], rows, title=f"walk: {out['robot']}")
         print(f"method: {out['method']}")
+        print(f"masses: {out['mass_model']}")
+        if out["fem_modes_hz"]:
+            print("frame FEM symmetric modes, feet on the ground: "
+                  + ", ".join(f"{f:.4g}" for f in out["fem_modes_hz"]) + " Hz")
         if not out["steady"]:
             print("note: the step varies between the last cycles (not a periodic gait; hopping or chaos)")
     return 0
