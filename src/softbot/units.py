@@ -14,7 +14,7 @@ import pint
 
 from softbot.errors import InputError
 
-ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+ureg: pint.UnitRegistry = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 Q_ = ureg.Quantity
 
 # Dimension names people use for fields, mapped to the SI unit softbot stores.
@@ -61,6 +61,8 @@ def parse_quantity(text: str | float | int, dimension: str, field: str) -> float
         s = str(text).strip()
         if not s:
             raise InputError(field, f"empty; expected a {dimension} such as {_example(dimension)}")
+        if not _NUMBER.match(s):
+            raise InputError(field, f"{s!r} must be a number with a unit, such as {_example(dimension)}")
         try:
             q = _parse(s)
         except Exception:
