@@ -264,7 +264,7 @@ class Crawler:
     foot_weight: float
     modes_hz: np.ndarray  # lumped linear modes, feet on the ground and free to slide
     resonance_hz: float  # the working mode: upper symmetric mode, feet on the ground (bending, feet spread)
-    omega_max: float  # highest lumped frequency with feet held [rad/s], sets the time step
+    omega_max: float  # highest lumped frequency, feet held, sliding or flying [rad/s]: sets the step
     mass_model: str  # how the mass was split between body and feet
     fem_modes_hz: tuple[float, ...] | None = None  # frame FEM, symmetric, feet sliding
     fem_held_modes_hz: tuple[float, ...] | None = None  # frame FEM, symmetric, feet held
@@ -295,19 +295,22 @@ def build(spec: CrawlerSpec) -> Crawler:
         if matched is not None:
             foot = matched
             mass_model = (
-                f"foot inertia {foot * 1e3:.3g} g per foot, chosen so that the lumped working mode equals "
-                f"the frame FEM's ({fem.working_hz:.4g} Hz; the legs' distributed mass); gravity acts on "
-                "the real masses"
+                f"each foot a point mass of {foot * 1e3:.3g} g (inertia), chosen so that the lumped working "
+                f"mode equals the frame FEM's ({fem.working_hz:.4g} Hz: the legs' distributed mass); "
+                "gravity acts on the real masses"
             )
         else:
             mass_model = "Rayleigh: 33/140 of each leg at its foot (no foot inertia matches the FEM mode)"
     modes, _ = _lumped_modes(K, body, foot, feet_held=False)
     held, _ = _lumped_modes(K, body, foot, feet_held=True)
     res = _symmetric_working_hz(K, body, foot)
+    # a foot in flight vibrates on its leg alone
+    w_fly = float(np.sqrt(np.max(np.linalg.eigvalsh(K)) / foot))
     return Crawler(
         spec=spec, beam=beam, K=K, body_mass=body, foot_mass=foot, total_mass=total,
         body_weight=body_weight, foot_weight=foot_weight,
-        modes_hz=modes, resonance_hz=res, omega_max=float(2 * np.pi * max(np.max(held), np.max(modes))),
+        modes_hz=modes, resonance_hz=res,
+        omega_max=float(max(2 * np.pi * max(np.max(held), np.max(modes)), w_fly)),
         mass_model=mass_model,
         fem_modes_hz=None if fem is None else tuple(float(f) for f in fem.sliding_hz),
         fem_held_modes_hz=None if fem is None else tuple(float(f) for f in fem.held_hz),
