@@ -66,7 +66,10 @@ def parse_axis(doc: dict[str, Any], item: str) -> Axis:
     name, spec = (s.strip() for s in item.split("=", 1))
     if not name or not spec:
         raise InputError("--over", f"{item!r} must be NAME=start:stop:step or NAME=a,b,c (with a unit)")
-    path = resolve_name(doc, name)
+    try:
+        path = resolve_name(doc, name)
+    except InputError as exc:
+        raise InputError(f"--over {name}", exc.message) from None
     current = _get(doc, path)
     unit = _trailing_unit(spec)
     if not unit:
