@@ -205,3 +205,26 @@ def test_eq7_consistent_form_against_the_engine(ratio):
     _, ts, xs = jax.jit(ss.simulate_dense, static_argnums=(3,))(system, state, period / n, 2 * n)
     y = np.asarray(xs[:, 0])
     assert np.max(np.abs(y)) == pytest.approx(abs(q), rel=5e-3)
+
+
+@pytest.mark.parametrize(
+    "old,new,needle",
+    [
+        ("[patch]", "[patchx]", "patch"),
+        ('spike_angle = "30 deg"', "spike_angle = 30", "feet.spike_angle"),
+        ('material = "RESIN_8200"', 'material = "STEEL"', "body.material"),
+        ('material = "PZT_RONGZHI"', 'material = "RESIN_8200"', "patch.material"),
+        ('frequency = "peak"', 'frequency = "fast"', "drive.frequency"),
+        ('patch_length = "60 mm"', 'patch_length = "200 mm"', "patch.patch_length"),
+        ("kinetic_ratio = 1.0", "kinetic_ratio = 1.5", "feet.kinetic_ratio"),
+        ('kind = "crawler"', 'kind = "boat"', "kind"),
+    ],
+)
+def test_bad_robot_file_one_line_exit_2(cli, capsys, tmp_path, old, new, needle):
+    text = EXAMPLE.read_text()
+    assert old in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new, 1))
+    assert cli(["walk", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err and "Traceback" not in err

@@ -203,8 +203,15 @@ def parse_doc(doc: dict[str, Any]) -> CrawlerSpec:
     patch_length = q("patch", "patch_length", p.patch_length, "length")
     if patch_length > beam_length:
         raise InputError("patch.patch_length", "must not exceed body.beam_length")
-    resin = get_material(b.material)
-    pzt = pp.piezo_constants(p.material)
+    try:
+        resin = get_material(b.material)
+        resin.q("E", "pressure"), resin.q("density", "density")
+    except InputError as exc:
+        raise InputError("body.material", exc.message) from None
+    try:
+        pzt = pp.piezo_constants(p.material)
+    except InputError as exc:
+        raise InputError("patch.material", exc.message) from None
     patch = pp.PiezoPatch(
         length=patch_length,
         width=q("patch", "patch_width", p.patch_width, "length"),
@@ -219,7 +226,10 @@ def parse_doc(doc: dict[str, Any]) -> CrawlerSpec:
     if isinstance(f.drive.frequency, str) and f.drive.frequency.strip() in ("resonance", "peak"):
         freq = f.drive.frequency.strip()
     else:
-        freq = q("drive", "frequency", f.drive.frequency, "frequency")
+        try:
+            freq = q("drive", "frequency", f.drive.frequency, "frequency")
+        except InputError as exc:
+            raise InputError("drive.frequency", f"{exc.message}; or 'resonance' / 'peak'") from None
     voltage = parse_quantity(f.drive.voltage, "voltage", "drive.voltage")
     if voltage < 0:
         raise InputError("drive.voltage", f"is an amplitude and must be >= 0, got {f.drive.voltage!r}")
