@@ -72,7 +72,15 @@ def run(out_dir: Path) -> Section:
     # leg length x angle at resonance (Figs. 6-7), voltage (Fig. 8)
     grid = np.array(rep._resonance_angle_trend())
     s = rep.study()
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a0, a1, a2) = plt.subplots(1, 3, figsize=(16, 4))
+    src = "frame FEM" if c.fem_modes_hz else "lumped model"
+    for j, ang in enumerate(rep.ANGLES_DEG):
+        a0.plot(rep.LEGS_MM, s["resonance_grid"][:, j], "o-", label=f"{ang} deg")
+    a0.set_xlabel("leg length [mm]")
+    a0.set_ylabel(f"working mode [Hz] ({src})")
+    a0.axhline(240.0, color="grey", ls=":", label="paper: 240 Hz")
+    a0.legend(title="leg angle", fontsize=8)
+    a0.grid(alpha=0.3)
     for j, ang in enumerate(rep.ANGLES_DEG):
         a1.plot(rep.LEGS_MM, grid[:, j], "o-", label=f"{ang} deg")
     a1.set_xlabel("leg length [mm]")
@@ -91,7 +99,8 @@ def run(out_dir: Path) -> Section:
     fig.tight_layout()
     atomic_savefig(fig, out / "crawler_legs_voltage.png")
     plt.close(fig)
-    sec.images.append(("crawler_legs_voltage.png", "Leg length, leg angle (cf. Figs. 6-7); voltage (Fig. 8)"))
+    sec.images.append(("crawler_legs_voltage.png",
+                       "Working-mode frequency (cf. Fig. 10c); leg length and angle (Figs. 6-7); voltage (Fig. 8)"))
 
     # spike angle (Fig. 4b)
     angles = (30, 40, 50, 60)
