@@ -23,6 +23,7 @@ from typing import Any
 from softbot.errors import InputError
 
 ROBOT_KINDS: dict[str, str] = {
+    "frame": "softbot.models.frame_robot",
     "crawler": "softbot.models.crawler",
 }
 

@@ -16,7 +16,7 @@ wrinkle, where the energy model no longer holds).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 
 import jax
@@ -24,7 +24,16 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from softbot.analyses.equilibrium import Equilibrium, FixedNewton, Newton, Solver, follow, minimize
+from softbot.analyses.equilibrium import (
+    Equilibrium,
+    FixedNewton,
+    Newton,
+    PathResult,
+    Solver,
+    batched,
+    follow,
+    minimize,
+)
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models import single_block as sb
@@ -85,14 +94,6 @@ class BendResult:
         return self.converged & self.stable
 
 
-def _block_energy_path(theta: Array, voltage: Array, load: Array, p: blk.BlockParams) -> Array:
-    return sb.energy(theta, voltage, load, p)
-
-
-def _chain_energy_path(theta: Array, voltage: Array, load: Array, force: Array, c: ch.Chain) -> Array:
-    return ch.energy(theta, voltage, load, force, c)
-
-
 def film_flags(theta: Array, voltage: Array, p: blk.BlockParams) -> tuple[Array, Array, Array]:
     """Field in the film, whether it exceeds breakdown, whether the film is slack — one block."""
     E = blk.field_in_film(theta, voltage, p)
@@ -100,39 +101,19 @@ def film_flags(theta: Array, voltage: Array, p: blk.BlockParams) -> tuple[Array,
     return E, E > p.E_breakdown, tension <= 0
 
 
-_block_flags = jax.jit(jax.vmap(film_flags, in_axes=(0, 0, None)))
 _chain_flags = jax.jit(jax.vmap(film_flags, in_axes=(0, None, 0)))
 _chain_points = jax.jit(ch.points)
+_METHOD = "newton path-following (local Newton, fold located by bisection + extended system)"
 
 
 def sweep_block(p: blk.BlockParams, voltages: np.ndarray, load: float) -> BendResult:
-    path = follow(_block_energy_path, 0.0, np.asarray(voltages, dtype=float), (jnp.asarray(load), p))
-    th = np.where(path.valid, path.x, np.nan)
-    E, bd, sl = _block_flags(jnp.asarray(np.nan_to_num(th)), jnp.asarray(path.s), p)
-    valid = path.valid
-    tips = np.array(
-        [np.asarray(sb_tip(t, p)) if v else np.full(3, np.nan) for t, v in zip(th, valid, strict=True)]
-    )
-    return BendResult(
-        voltage=path.s,
-        theta=th,
-        converged=valid.copy(),
-        stable=valid.copy(),
-        instability_voltage=path.lost_at,
-        field=np.where(valid, np.asarray(E), np.nan),
-        above_breakdown=np.asarray(bd) & valid,
-        slack=np.asarray(sl) & valid,
-        tip_position=tips,
+    """A single block up a voltage ramp (scalar energy of ``models.single_block``)."""
+    path = follow(sb.energy, 0.0, np.asarray(voltages, dtype=float), (jnp.asarray(load), p))
+    r = _path_result(path, ch.make_chain([p]), np.asarray(path.x)[:, None])
+    return replace(
+        r, theta=r.theta[:, 0], field=r.field[:, 0], above_breakdown=r.above_breakdown[:, 0], slack=r.slack[:, 0],
         centroids=None,
-        method="newton path-following (local Newton, fold located by bisection + extended system)",
     )
-
-
-def sb_tip(theta: float, p: blk.BlockParams) -> np.ndarray:
-    """Tip of a single block standing along +Z, bending toward +X (same kinematics as a chain)."""
-    c = ch.make_chain([p])
-    tips, _, _ = _chain_points(jnp.atleast_1d(jnp.asarray(theta)), c)
-    return np.asarray(tips[-1])
 
 
 def sweep_chain(
@@ -140,14 +121,20 @@ def sweep_chain(
 ) -> BendResult:
     m = chain.phi.shape[0]
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
-    path = follow(_chain_energy_path, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
+    path = follow(ch.energy, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
+    return _path_result(path, chain, np.asarray(path.x))
+
+
+def _path_result(path: PathResult, chain: ch.Chain, x: np.ndarray) -> BendResult:
+    """Positions and film flags at every valid point of a followed branch; NaN / False elsewhere."""
     valid = path.valid
-    th = np.where(valid[:, None], path.x, np.nan)
-    tips = np.full((len(valid), 3), np.nan)
-    mids = np.full((len(valid), m, 3), np.nan)
-    fields = np.full((len(valid), m), np.nan)
-    bd = np.zeros((len(valid), m), dtype=bool)
-    sl = np.zeros((len(valid), m), dtype=bool)
+    K, m = x.shape
+    th = np.where(valid[:, None], x, np.nan)
+    tips = np.full((K, 3), np.nan)
+    mids = np.full((K, m, 3), np.nan)
+    fields = np.full((K, m), np.nan)
+    bd = np.zeros((K, m), dtype=bool)
+    sl = np.zeros((K, m), dtype=bool)
     for k in np.flatnonzero(valid):
         t, c_, _ = _chain_points(jnp.asarray(th[k]), chain)
         tips[k] = np.asarray(t[-1])
@@ -165,5 +152,22 @@ def sweep_chain(
         slack=sl,
         tip_position=tips,
         centroids=mids,
-        method="newton path-following (local Newton, fold located by bisection + extended system)",
+        method=_METHOD,
     )
+
+
+@partial(jax.jit, static_argnames=("solver", "batch_size"))
+def solve_blocks(
+    p: blk.BlockParams, voltage: Array, load: Array, solver: Solver = FixedNewton(), batch_size: int = 1024
+) -> tuple[Array, Array]:
+    """Many independent single-block equilibria at once (leading axis of every argument).
+
+    Returns (θ, ok) with ok = converged & stable. Only what is needed leaves the kernel: asking XLA for
+    every field of ``Equilibrium`` over a large batch costs about half the throughput.
+    """
+
+    def one(pp: blk.BlockParams, v: Array, w: Array) -> tuple[Array, Array]:
+        r = minimize(sb.energy, jnp.asarray(0.0), (v, w, pp), solver)
+        return r.x, r.converged & r.stable
+
+    return batched(one, p, voltage, load, batch_size=batch_size)
