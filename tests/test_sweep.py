@@ -137,3 +137,14 @@ def test_crawler_sweep_records_unmeasured_spike_angle_and_finishes(cli, capsys, 
     assert "no measured friction for 35 deg" in out["reason"][1]
     assert isinstance(out["lift_off"][0], bool)
     assert png.exists()
+
+
+def test_sweep_works_on_the_bristle_robot_frame_kind(cli, capsys):
+    bristle = EXAMPLE.parent / "bristle_robot.toml"
+    if not bristle.is_file() or "frame" not in robots.ROBOT_KINDS:
+        pytest.skip("the bristle robot (kind 'frame') is not in this checkout")
+    assert cli(["sweep", str(bristle), "--over", "payload=0,9g", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["axes"] == {"payload": [0.0, 9.0]} and out["failed"] == [False, False]
+    numeric = [k for k, v in out.items() if isinstance(v, list) and v and isinstance(v[0], float)]
+    assert numeric  # the frame kind's own outputs, whatever they are, come back per point
