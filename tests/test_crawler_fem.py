@@ -50,3 +50,14 @@ def test_lumped_working_mode_is_the_fem_one_and_fem_modes_are_ordered(doc):
 def test_resonance_falls_as_legs_lengthen(doc):
     f = [cr.load(with_values(doc, {"leg_length": f"{L} mm"})).resonance_hz for L in (40, 55, 70)]
     assert f[0] > f[1] > f[2]
+
+
+def test_speed_peaks_near_the_fem_working_mode(doc):
+    """The paper's robot is fastest at resonance: softbot's speed-frequency curve peaks near the FEM's
+    working mode (a little below it: sliding feet soften the frame's support) and falls away from it."""
+    c = cr.load(doc)
+    freqs = c.resonance_hz * np.linspace(0.3, 2.0, 18)
+    speeds = np.array([r.speed_mm_s for r in cr.walk_many(c, freqs, 120.0)])
+    peak = freqs[int(np.argmax(speeds))] / c.resonance_hz
+    assert 0.6 <= peak <= 1.2
+    assert speeds[-1] < 0.3 * speeds.max() and speeds[0] < 0.3 * speeds.max()
