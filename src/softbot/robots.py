@@ -24,6 +24,7 @@ from softbot.errors import InputError
 
 ROBOT_KINDS: dict[str, str] = {
     "frame": "softbot.models.frame_robot",
+    "crawler": "softbot.models.crawler",
 }
 
 

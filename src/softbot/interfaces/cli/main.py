@@ -22,6 +22,8 @@ COMMANDS: list[str] = [
     "calibrate",
     "modes",
     "response",
+    "walk",
+    "sweep",
     "reproduce",
     "demo",
 ]
