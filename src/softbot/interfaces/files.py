@@ -20,6 +20,7 @@ def atomic_write(path: str | os.PathLike[str], writer: Callable[..., object]) ->
     try:
         with os.fdopen(fd, "wb") as f:
             writer(f)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; results are for everyone to read
         os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
@@ -30,3 +31,9 @@ def atomic_write(path: str | os.PathLike[str], writer: Callable[..., object]) ->
 def atomic_savefig(fig: object, path: str | os.PathLike[str]) -> None:
     """Save a matplotlib figure as PNG atomically."""
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=120, bbox_inches="tight"))  # type: ignore[attr-defined]
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
