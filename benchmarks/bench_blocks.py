@@ -94,7 +94,7 @@ def run() -> dict:
     Wc = jnp.asarray(rng.uniform(0, 0.2, NB))
     fn = jax.jit(lambda v, w: batched(
         lambda vv, ww: (lambda e: (e.x, e.converged & e.stable))(
-            solve_chain(chain, vv, ww, solver=FixedNewton(iters=7, max_step=0.5))), v, w, batch_size=512))
+            solve_chain(chain, vv, ww, solver=FixedNewton(iters=4))), v, w, batch_size=512))
     t = time.perf_counter()
     xs, oks = fn(Vc, Wc)
     xs.block_until_ready()

@@ -60,17 +60,33 @@ def solve_chain(
     solver: Solver | None = None,
     theta0: Array | None = None,
 ) -> Equilibrium:
-    """Equilibrium angles of a chain (rad) from ``theta0`` (default straight). Jitted per chain length."""
-    m = chain.phi.shape[0]
-    x0 = jnp.zeros(m) if theta0 is None else jnp.asarray(theta0, dtype=float)
+    """Equilibrium angles of a chain (rad). Jitted per chain length.
+
+    Without ``theta0`` the start is each block's own equilibrium with gravity and loads left out (cheap
+    scalar solves): the coupling through the weights is then a small correction, and Newton needs
+    about half the iterations it needs from a straight chain.
+    """
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
+    x0 = None if theta0 is None else jnp.asarray(theta0, dtype=float)
     return _solve_chain(chain, jnp.asarray(voltage, dtype=float), jnp.asarray(load, dtype=float), f, x0,
                         solver or Newton())
 
 
+def decoupled_guess(chain: ch.Chain, voltage: Array) -> Array:
+    """θ_m minimising each block's internal energy alone (no weights, no loads)."""
+    v = jnp.broadcast_to(voltage, chain.phi.shape)
+    solver = FixedNewton(iters=6)
+    return jax.vmap(lambda vv, p: solver.minimize(blk.internal_energy, jnp.asarray(0.0), (vv, p)).x)(
+        v, chain.blocks
+    )
+
+
 @partial(jax.jit, static_argnames=("solver",))
-def _solve_chain(chain: ch.Chain, voltage: Array, load: Array, force: Array, x0: Array, solver: Solver) -> Equilibrium:
-    return minimize(ch.energy, x0, (voltage, load, force, chain), solver)
+def _solve_chain(
+    chain: ch.Chain, voltage: Array, load: Array, force: Array, x0: Array | None, solver: Solver
+) -> Equilibrium:
+    start = decoupled_guess(chain, voltage) if x0 is None else x0
+    return minimize(ch.energy, start, (voltage, load, force, chain), solver)
 
 
 @dataclass(frozen=True)
