@@ -15,6 +15,7 @@ from pathlib import Path
 
 BENCHMARKS: dict[str, str] = {
     "blocks": "bench_blocks",
+    "frame": "bench_frame",
 }
 
 

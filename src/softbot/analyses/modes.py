@@ -71,10 +71,15 @@ def modes(model: FrameModel, n: int = 5, method: str = "auto", tol: float = 1e-6
     Kr, Mr = model.Kr, model.Mr
     kscale = float(np.max(np.abs(model.Krs.diagonal()))) or 1.0
     if method == "dense":
+        # M φ = μ K φ via K = L Lᵀ: (L⁻¹ M L⁻ᵀ) y = μ y, φ = L⁻ᵀ y. (Done by hand: LAPACK's generalized
+        # drivers were ~100x slower here when BLAS threads compete for the cores.)
         try:
-            mu, vec = sla.eigh(Mr, Kr, subset_by_index=[nf - n, nf - 1])
+            Lc = sla.cholesky(Kr, lower=True)
         except np.linalg.LinAlgError:
             raise _mechanism(model, Kr, Mr) from None
+        A = sla.solve_triangular(Lc, sla.solve_triangular(Lc, Mr, lower=True).T, lower=True)
+        mu, y = sla.eigh(0.5 * (A + A.T), subset_by_index=[nf - n, nf - 1], driver="evr")
+        vec = sla.solve_triangular(Lc, y, lower=True, trans="T")
         mu, vec = mu[::-1], vec[:, ::-1]
         if np.any(mu <= 0):
             keep = mu > 0

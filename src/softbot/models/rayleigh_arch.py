@@ -209,3 +209,13 @@ def rayleigh(p: RayleighArch) -> RayleighResult:
 
 def with_payload(p: RayleighArch, payload: float) -> RayleighArch:
     return replace(p, payload=float(payload))
+
+
+def frequency_vs_payload(p: RayleighArch, payloads: np.ndarray) -> np.ndarray:
+    """f_n for many payloads at the cost of one quotient: only K6 = (m/4) w_y(L/2)² depends on m."""
+    r0 = rayleigh(replace(p, payload=0.0))
+    U = sum(r0.strain.values())
+    K0 = sum(r0.kinetic.values())
+    wy = r0.ratio * math.sin(math.pi / 2)
+    m = np.asarray(payloads, dtype=float)
+    return np.sqrt(U / (K0 + m / 4.0 * wy**2)) / (2 * math.pi)

@@ -18,6 +18,7 @@ from softbot.interfaces.files import atomic_write_text
 
 SECTIONS: list[str] = [
     "softbot.studies.demo_blocks",
+    "softbot.studies.demo_bristle",
 ]
 
 
