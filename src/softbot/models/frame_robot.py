@@ -65,8 +65,8 @@ class RayleighSpec(_Strict):
     Y: Q
     width: Q
     thickness: Q
-    span: Q
-    rise: Q
+    span: Q | None = None
+    rise: Q | None = None
     c: Q
     L: Q
     mu1: Q
@@ -75,9 +75,11 @@ class RayleighSpec(_Strict):
     mu4: Q
     mu5: Q
     k2: Q
-    lumped_mass: Q = "0 g"
-    L_AB: Q
-    L_BD: Q
+    # these default to the [parameters] of the same name (span, rise, payload, L_AB, L_BD), so that
+    # `--set payload=9g` changes the frame and the reduced model alike
+    lumped_mass: Q | None = None
+    L_AB: Q | None = None
+    L_BD: Q | None = None
     transverse: Literal["paper", "normal"] = "paper"
 
 
@@ -107,20 +109,28 @@ class FrameRobot:
                 "--method rayleigh", "this robot file has no [rayleigh] table (the reduced model)"
             )
         q = self.q
+
+        def par(value: Q | None, name: str, dim: str, field: str) -> float:
+            if value is None:
+                if name not in q.parameters:
+                    raise InputError(f"rayleigh.{field}", f"missing: give it here or as [parameters] {name}")
+                value = name
+            return q(value, dim, f"rayleigh.{field}")
+
         mpl = "mass_per_length"
         vals = {
             "Y": q(r.Y, "pressure", "rayleigh.Y"),
             "width": q(r.width, "length", "rayleigh.width"),
             "thickness": q(r.thickness, "length", "rayleigh.thickness"),
-            "l": q(r.span, "length", "rayleigh.span"),
-            "h": q(r.rise, "length", "rayleigh.rise"),
+            "l": par(r.span, "span", "length", "span"),
+            "h": par(r.rise, "rise", "length", "rise"),
             "c": q(r.c, "dimensionless", "rayleigh.c"),
             "L": q(r.L, "length", "rayleigh.L"),
             **{f"mu{i}": q(getattr(r, f"mu{i}"), mpl, f"rayleigh.mu{i}") for i in range(1, 6)},
             "k2": q(r.k2, "stiffness", "rayleigh.k2"),
-            "payload": q(r.lumped_mass, "mass", "rayleigh.lumped_mass"),
-            "L_AB": q(r.L_AB, "length", "rayleigh.L_AB"),
-            "L_BD": q(r.L_BD, "length", "rayleigh.L_BD"),
+            "payload": par(r.lumped_mass, "payload", "mass", "lumped_mass"),
+            "L_AB": par(r.L_AB, "L_AB", "length", "L_AB"),
+            "L_BD": par(r.L_BD, "L_BD", "length", "L_BD"),
         }
         for k, v in vals.items():
             if v < 0 or (k not in ("payload",) and v == 0):
