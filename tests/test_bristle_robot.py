@@ -46,11 +46,34 @@ def test_speed_peak_within_2_hz_of_23_hz(c) -> None:
     assert abs(c["loc"].peak_freq_hz - 23.0) <= 2.0
 
 
-def test_peak_speed_against_measured_4_7_cm_s(c) -> None:
-    # stated: 4.7 cm/s. softbot's v = δx f with Eqs. 18-20 gives 1.7 cm/s (at the 30 Hz edge): within
-    # a factor 3 of the measurement, which is all a linear v = δx f model can claim; recorded, not tuned
+@pytest.mark.xfail(
+    strict=True,
+    reason="1.70 cm/s at the 30 Hz edge against the measured 4.7 cm/s: the "
+    "dashpot of Eqs. 18-20 as stated overdamps the resonance (docs/bristle_robot.md)",
+)
+def test_peak_speed_within_a_factor_2_of_measured_4_7_cm_s(c) -> None:
+    # tolerance a factor 2 (chosen before computing): v = δx f from a linear response ignores slip losses
+    # and the friction law, so it can claim the order of magnitude and no more
     v = c["loc"].peak_speed_m_s
-    assert 0.047 / 3 < v < 0.047 * 3
+    assert 0.047 / 2 <= v <= 0.047 * 2
+
+
+def test_peak_speed_is_reported_beside_the_measurement() -> None:
+    rows = {r.quantity: r for r in run()}
+    r = rows["peak speed, m = 0 (measured)"]
+    assert r.paper == 4.7 and r.unit == "cm/s" and r.tolerance == "factor 2"
+    assert r.difference == pytest.approx(r.softbot - 4.7)
+    assert r.within is (0.5 <= r.softbot / 4.7 <= 2.0)
+
+
+def test_square_wave_speed_modal_equals_direct(c) -> None:
+    from softbot.models import frame_robot
+
+    robot = c["robot"]
+    freq = np.array([6.0, 12.0, 23.0, 30.0])
+    a = frame_robot.response(robot, freq, waveform="square", method="modal")
+    b = frame_robot.response(robot, freq, waveform="square", method="direct")
+    np.testing.assert_allclose(a.speed_m_s, b.speed_m_s, rtol=1e-6)
 
 
 def test_first_mode_symmetric_second_antisymmetric_and_unexcited(c) -> None:

@@ -278,3 +278,32 @@ def test_mechanism_and_bad_parts_are_reported() -> None:
         fb.mass("A", -1.0)
     with pytest.raises(InputError, match="positive"):
         fb.spring("A", None, k=0.0, direction="x")
+
+
+def test_free_frame_has_exactly_three_rigid_body_modes() -> None:
+    """Invariants of assembly: K, M symmetric; M positive definite; an unsupported planar frame (curved
+    and straight members, springs between its nodes) stores no energy in the 3 rigid-body motions."""
+    fb = FrameBuilder()
+    fb.curve("arch", "sinusoidal arch", (-0.05, 0.0), 0.1, 0.03)
+    fb.node("D", -0.05, 0.0)
+    fb.node("D2", 0.05, 0.0)
+    fb.node("B", -0.06, -0.01)
+    fb.beam("D", "D2", SEC, elements=10, along="arch")
+    fb.beam("B", "D", SEC, elements=2, theory="timoshenko")
+    fb.spring("D", "D2", k=50.0)
+    fb.mass("B", 1e-3, inertia=1e-8)
+    m = fb.build()
+    K, M = m.K.toarray(), m.M.toarray()
+    np.testing.assert_allclose(K, K.T, atol=1e-9 * np.abs(K).max())
+    np.testing.assert_allclose(M, M.T, atol=1e-12 * np.abs(M).max())
+    assert np.linalg.eigvalsh(M).min() > 0
+    xy = m.xy
+    rigid = np.zeros((3, m.n_dof))
+    rigid[0, 0::3] = 1.0
+    rigid[1, 1::3] = 1.0
+    rigid[2, 0::3], rigid[2, 1::3], rigid[2, 2::3] = -xy[:, 1], xy[:, 0], 1.0  # small rotation about O
+    assert np.abs(rigid @ K @ rigid.T).max() < 1e-9 * np.abs(K).max()
+    w = np.linalg.eigvalsh(
+        np.linalg.solve(np.linalg.cholesky(M), np.linalg.solve(np.linalg.cholesky(M), K).T)
+    )
+    assert np.sum(np.abs(w) < 1e-8 * w.max()) == 3

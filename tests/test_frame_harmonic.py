@@ -186,5 +186,5 @@ def test_bad_frequency_ranges() -> None:
     f = m.load({("B", "y"): 1.0})
     with pytest.raises(InputError, match="empty"):
         frequency_response(m, np.array([]), f)
-    with pytest.raises(InputError, match="0 Hz"):
+    with pytest.raises(InputError, match="0 Hz: a dashpot"):
         frequency_response(m, np.array([0.0, 1.0]), f)

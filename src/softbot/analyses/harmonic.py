@@ -84,10 +84,14 @@ def frequency_response(
         raise InputError("--freq", "the frequency range is empty")
     if np.any(freq < 0) or not np.all(np.isfinite(freq)):
         raise InputError("--freq", "frequencies must be finite and not negative")
-    if np.any(freq == 0) and model.dashpots:
-        raise InputError("--freq", "0 Hz is not allowed with rate-dependent dashpots (τ = A f^-B diverges)")
     fr = model.reduce_load(np.asarray(f, dtype=float))
-    cf = _dashpot_coefficients(model, freq)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cf = _dashpot_coefficients(model, freq)
+    if not np.all(np.isfinite(cf)):
+        bad = float(freq[np.where(~np.isfinite(cf))[0][0]])
+        raise InputError(
+            "--freq", f"{bad:g} Hz: a dashpot's coefficient is not finite there (τ = A f^-B at 0 Hz)"
+        )
     if method == "modal":
         basis = ritz_basis(model, fr, n_modes)
         q = _sweep_reduced(basis, model, fr, freq, cf)
