@@ -116,3 +116,13 @@ def test_mechanism_is_an_input_error() -> None:
     doc["springs"] = []
     with pytest.raises(MechanismError, match="mechanism"):
         modes(build_from_doc(doc), n=2)
+
+
+def test_dof_map_load_and_value() -> None:
+    m = build_from_doc(copy.deepcopy(DOC))
+    ix, iy, ir = m.dof_map["F"]
+    assert (ix, iy, ir) == (m.dof("F", "x"), m.dof("F", "y"), m.dof("F", "rotation"))
+    f = m.load({("F", "y"): -0.1, ("F", "x"): 0.2})
+    assert f[iy] == -0.1 and f[ix] == 0.2 and f.sum() == pytest.approx(0.1)
+    assert m.value(f, "F", "y") == -0.1
+    assert len(m.dof_map) == len(m.node_names) and 3 * len(m.dof_map) == m.n_dof

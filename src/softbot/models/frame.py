@@ -137,6 +137,11 @@ class FrameModel:
     def n_free(self) -> int:
         return int(self.T.shape[1])
 
+    @property
+    def dof_map(self) -> dict[str, tuple[int, int, int]]:
+        """Global DOF indices (x, y, rotation) of every node, generated interior nodes included."""
+        return {n: (3 * i, 3 * i + 1, 3 * i + 2) for i, n in enumerate(self.node_names)}
+
     def node_index(self, node: str) -> int:
         if node not in self.named:
             raise InputError("node", f"no node named {node!r}; nodes: {', '.join(self.named)}")
