@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from scipy.linalg import null_space
 
 import softbot  # noqa: F401  (x64)
 from softbot.analyses.modes import MechanismError, modes
@@ -307,3 +308,42 @@ def test_free_frame_has_exactly_three_rigid_body_modes() -> None:
         np.linalg.solve(np.linalg.cholesky(M), np.linalg.solve(np.linalg.cholesky(M), K).T)
     )
     assert np.sum(np.abs(w) < 1e-8 * w.max()) == 3
+
+
+def test_element_invariants_for_random_sections() -> None:
+    """For any length and section: K is symmetric positive semi-definite with exactly the 3 planar
+    rigid-body motions in its null space, M is positive definite, and shear flexibility (Φ > 0) only
+    softens the element (energy of every deformation ≤ the Euler–Bernoulli one)."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=25, deadline=None)
+    @given(
+        L=st.floats(1e-3, 1.0),
+        EA=st.floats(1e2, 1e8),
+        EI=st.floats(1e-4, 1e2),
+        phi=st.floats(1e-3, 5.0),
+        seed=st.integers(0, 2**31 - 1),
+    )
+    def check(L: float, EA: float, EI: float, phi: float, seed: int) -> None:
+        K, M = element_matrices(
+            np.array([L, L]),
+            np.array([EA, EA]),
+            np.array([EI, EI]),
+            np.array([0.0, phi]),
+            np.array([1.0, 1.0]),
+            np.array([1e-3, 1e-3]),
+        )
+        for k in K:
+            np.testing.assert_allclose(k, k.T, rtol=1e-10, atol=1e-12 * np.abs(k).max())
+        rigid = np.array([[1, 0, 0, 1, 0, 0], [0, 1, 0, 0, 1, 0], [0, 0, 1, 0, L, 1]], dtype=float)
+        for k in K:
+            assert np.abs(rigid @ k @ rigid.T).max() <= 1e-9 * np.abs(k).max()
+            # positive definite on the complement of the rigid motions (Cholesky succeeds)
+            Q = null_space(rigid)
+            np.linalg.cholesky(Q.T @ k @ Q)
+        assert np.linalg.eigvalsh(M[0]).min() > 0
+        q = np.random.default_rng(seed).normal(size=6)
+        assert q @ K[1] @ q <= q @ K[0] @ q * (1 + 1e-9)
+
+    check()
