@@ -50,4 +50,4 @@ def test_robot_kind_sweep_outputs() -> None:
     assert out["mode1_symmetric"] is True
     assert out["f1_hz"] == pytest.approx(computed()["modes"].frequencies_hz[0])
     assert out["f_rayleigh_hz"] == pytest.approx(24.29, rel=0.02)
-    assert {"peak_freq_hz", "peak_speed_m_s", "drive_force_n", "f2_hz"} <= set(out)
+    assert {"peak_freq_hz", "peak_speed_m_s", "peak_at_edge", "drive_force_n", "f2_hz"} <= set(out)

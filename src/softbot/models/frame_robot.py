@@ -15,7 +15,8 @@ Besides the frame itself a robot file has::
     n_modes = 20                 # modes in the harmonic solver's Ritz basis
 
 ``sweep_outputs(doc)`` returns ``f1_hz``, ``f2_hz``, ``mode1_symmetric``, ``peak_freq_hz``,
-``peak_speed_m_s``, ``drive_force_n`` for one parameter set.
+``peak_speed_m_s``, ``peak_at_edge``, ``drive_force_n`` (and ``f_rayleigh_hz`` where the file has a
+``[rayleigh]`` table) for one parameter set.
 """
 
 from __future__ import annotations
@@ -293,6 +294,9 @@ def sweep_outputs(doc: dict[str, Any]) -> dict[str, float | bool]:
     if robot.drive is not None:
         loc = response(robot, robot.frequencies())
         out.update(
-            peak_freq_hz=loc.peak_freq_hz, peak_speed_m_s=loc.peak_speed_m_s, drive_force_n=loc.force_n
+            peak_freq_hz=loc.peak_freq_hz,
+            peak_speed_m_s=loc.peak_speed_m_s,
+            peak_at_edge=loc.peak_at_edge,
+            drive_force_n=loc.force_n,
         )
     return out
