@@ -287,7 +287,10 @@ def damping_from_spec(kv: KelvinVoigtSpec, q: Quantities, where: str) -> Damping
         raise InputError(where, "give exactly one of tau_A (with tau_B), tau, or c")
     if kv.tau_A is not None:
         B = q(kv.tau_B, "dimensionless", f"{where}.tau_B")
-        A = _tau_A(kv.tau_A, B, f"{where}.tau_A")
+        a_val, a_field = kv.tau_A, f"{where}.tau_A"
+        if isinstance(a_val, str) and a_val.strip() in q.parameters:
+            a_val, a_field = q.parameters[a_val.strip()], f"parameters.{a_val.strip()}"
+        A = _tau_A(a_val, B, a_field)
         if not A > 0:
             raise InputError(f"{where}.tau_A", "must be positive")
         return RateDependentTau(A=A, B=B, rate_per_hz=1.0 if kv.rate == "f" else 2.0 * math.pi)
