@@ -107,6 +107,7 @@ def test_bad_robot_files(tmp_path, capsys, text: str, pattern: str) -> None:
         (["modes", "missing.toml"], r"no such robot file"),
         (["modes", str(EXAMPLE), "--plot", "x.jpg"], r"--plot.*\.png"),
         (["modes", str(EXAMPLE), "--n", "0"], r"--n"),
+        (["response", str(EXAMPLE), "--set", "tau_A=0.5 s"], r"parameters\.tau_A: .*s\^\(1-B\)"),
     ],
 )
 def test_bad_command_lines(tmp_path, capsys, argv, pattern) -> None:
