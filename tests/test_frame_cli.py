@@ -35,6 +35,13 @@ def test_modes_fem_and_rayleigh(capsys, tmp_path) -> None:
     assert heavy["frequencies_hz"][0] < out["frequencies_hz"][0]
     ray = run_json(capsys, "modes", str(EXAMPLE), "--method", "rayleigh")
     assert ray["frequencies_hz"][0] == pytest.approx(24.29, rel=0.02) and "Rayleigh" in ray["method"]
+    # a robot without a [rayleigh] table: Rayleigh's quotient of the frame's static deflection
+    text = EXAMPLE.read_text()
+    no_table = tmp_path / "no_rayleigh.toml"
+    no_table.write_text(text[: text.index("[rayleigh]")])
+    gen = run_json(capsys, "modes", str(no_table), "--method", "rayleigh")
+    assert out["frequencies_hz"][0] <= gen["frequencies_hz"][0] <= 1.01 * out["frequencies_hz"][0]
+    assert "static deflection" in gen["method"]
     png = tmp_path / "modes.png"
     assert cli.main(["modes", str(EXAMPLE), "--n", "2", "--plot", str(png)]) == 0
     assert png.stat().st_size > 10_000

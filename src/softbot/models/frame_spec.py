@@ -289,7 +289,8 @@ def damping_from_spec(kv: KelvinVoigtSpec, q: Quantities, where: str) -> Damping
         B = q(kv.tau_B, "dimensionless", f"{where}.tau_B")
         a_val, a_field = kv.tau_A, f"{where}.tau_A"
         if isinstance(a_val, str) and a_val.strip() in q.parameters:
-            a_val, a_field = q.parameters[a_val.strip()], f"parameters.{a_val.strip()}"
+            name = a_val.strip()
+            a_val, a_field = q.parameters[name], f"parameters.{name}"
         A = _tau_A(a_val, B, a_field)
         if not A > 0:
             raise InputError(f"{where}.tau_A", "must be positive")

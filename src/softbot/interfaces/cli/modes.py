@@ -2,7 +2,8 @@
 
 JSON: ``frequencies_hz`` (list), ``method``, ``symmetry`` (per mode), ``converged``; with
 ``--method rayleigh`` the robot's ``[rayleigh]`` reduced model gives one frequency (its sub-system
-energies are listed too).
+energies are listed too), or, for a robot without one, Rayleigh's quotient of the frame's static
+deflection under its drive (an upper bound of the FEM fundamental).
 """
 
 from __future__ import annotations
@@ -48,6 +49,32 @@ def run(args: argparse.Namespace) -> int:
     if args.n < 1:
         raise InputError("--n", "must be at least 1")
     robot = load_frame_robot(args.robot, args.set)
+    if args.method == "rayleigh" and robot.rayleigh_spec is None:
+        # no bespoke reduced model: Rayleigh's classical quotient of the frame's static deflection
+        # under the drive (or, without one, under its own weight pattern M·e_y) — an upper bound
+        import numpy as np
+
+        from softbot.analyses.modes import static_deflection_rayleigh_hz
+
+        if robot.drive is not None:
+            load, what = robot.drive_pattern(), "the drive"
+        else:
+            ey = np.zeros(robot.model.n_dof)
+            ey[1::3] = 1.0
+            load, what = -(robot.model.M @ ey), "its own weight"
+        f = static_deflection_rayleigh_hz(robot.model, load)
+        out0 = {
+            "frequencies_hz": [f],
+            "method": f"Rayleigh quotient of the frame's static deflection under {what} (upper bound)",
+            "converged": True,
+        }
+        if args.plot:
+            raise InputError("--plot", "mode-shape plots need --method fem")
+        if args.json:
+            print_json(out0)
+        else:
+            print(f"{out0['method']}\nf_n = {f:.4g} Hz")
+        return 0
     if args.method == "rayleigh":
         from softbot.models.rayleigh_arch import rayleigh
 
