@@ -136,3 +136,30 @@ def shear_phi(
 def rectangle_shear_coefficient(nu: float | np.ndarray) -> float | np.ndarray:
     """Cowper's shear coefficient of a rectangular section, κ = 10(1+ν)/(12+11ν)."""
     return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
+
+
+def geometric_energy(q: Array, L: Array, N: Array) -> Array:
+    """Initial-stress energy ½ N ∫ (v')² dx of an element carrying axial force N (tension > 0).
+
+    Its Hessian is the consistent geometric stiffness: compression (N < 0) softens bending; at the
+    Euler load it cancels the bending stiffness of the buckling mode."""
+
+    def density(xi: Array) -> Array:
+        _, dv, _, _ = _bending_fields(q, xi, L, jnp.asarray(0.0))
+        return 0.5 * N * dv**2
+
+    return L * jnp.sum(GAUSS_W * jax.vmap(density)(GAUSS_X))
+
+
+@lru_cache(maxsize=1)
+def _batched_geometric():  # type: ignore[no-untyped-def]
+    return jax.jit(jax.vmap(lambda L, N: jax.hessian(geometric_energy)(jnp.zeros(6), L, N)))
+
+
+def geometric_matrices(L: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """Local geometric stiffness matrices (n, 6, 6) for element lengths L and axial forces N."""
+    n = int(np.size(L))
+    size = max(64, 1 << (max(n, 1) - 1).bit_length())
+    Lp, Np = np.ones(size), np.zeros(size)
+    Lp[:n], Np[:n] = np.ravel(L), np.ravel(N)
+    return np.asarray(_batched_geometric()(jnp.asarray(Lp), jnp.asarray(Np)))[:n]

@@ -128,6 +128,9 @@ class FrameModel:
     Pr: tuple[np.ndarray, ...] = field(repr=False)
     Krs: sp.csc_matrix = field(repr=False)
     Mrs: sp.csc_matrix = field(repr=False)
+    element_length: np.ndarray = field(repr=False)  # (n_el,)
+    element_EA: np.ndarray = field(repr=False)  # (n_el,), 0 for rigid members
+    element_rotation: np.ndarray = field(repr=False)  # (n_el, 6, 6): q_local = R q_global
 
     @property
     def n_dof(self) -> int:
@@ -406,6 +409,7 @@ class FrameBuilder:
         kv: list[np.ndarray] = []
         mv: list[np.ndarray] = []
         lv: list[np.ndarray] = []
+        el_L, el_EA, el_R = np.zeros(len(E)), np.zeros(len(E)), np.zeros((len(E), 6, 6))
         if len(E):
             d = XY[E[:, 1]] - XY[E[:, 0]]
             Ls = np.linalg.norm(d, axis=1)
@@ -432,6 +436,7 @@ class FrameBuilder:
             Mg = np.einsum("eji,ejk,ekl->eil", R, Ml, R)
             rigid_mask = np.array(el_rigid, dtype=bool)
             Kg[rigid_mask] = 0.0
+            el_L, el_EA, el_R = Ls, np.where(rigid_mask, 0.0, EA), R
             dofs = (3 * E[:, :, None] + np.arange(3)[None, None, :]).reshape(-1, 6)
             rows.append(np.repeat(dofs, 6, axis=1).ravel())
             cols.append(np.tile(dofs, (1, 6)).ravel())
@@ -627,6 +632,9 @@ class FrameBuilder:
             Pr=Pr,
             Krs=Krs,
             Mrs=Mrs,
+            element_length=el_L,
+            element_EA=el_EA,
+            element_rotation=el_R,
         )
 
 
