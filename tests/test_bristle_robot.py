@@ -130,7 +130,8 @@ def test_reproduction_rows_are_complete() -> None:
     assert rows["f_n Rayleigh, m = 0"].within is True
     assert rows["f_n FEM, m = 0"].within is False  # reported, not hidden
     for r in rows.values():
-        assert r.paper is not None and r.softbot is not None and np.isfinite(r.softbot)
+        assert r.softbot is not None and np.isfinite(r.softbot)
+        assert r.paper is not None or r.within is None  # softbot-only rows are never judged
 
 
 def test_example_file_values_are_the_papers() -> None:
@@ -156,3 +157,10 @@ def test_friction_pads_are_data_with_their_anisotropy_stated_as_far_as_the_paper
     for angle in (15, 25, 35, 45, 55, 65):
         pad = get_friction(f"resin_bristle_pad_{angle}deg_on_baking_paper")
         assert dict(pad.extra)["locomotion"] is False
+
+
+def test_pretension_softens_the_arch(c) -> None:
+    # the DEA thrust that holds the flat strip in Eq. 1's shape: T0 = EI (π/l)²
+    T0, f_pre = c["prestressed"]
+    assert T0 == pytest.approx(1.172e9 * 0.02 * 1.5e-3**3 / 12 * (np.pi / 0.11) ** 2, rel=1e-12)
+    assert 0 < f_pre < 0.5 * c["modes"].frequencies_hz[0]

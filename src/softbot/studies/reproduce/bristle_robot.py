@@ -20,6 +20,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from softbot.studies.reproduce import Row
 
 EXAMPLE = "bristle_robot.toml"
@@ -66,7 +68,25 @@ def computed(payload: str = "0 g") -> dict[str, Any]:
         "arch_stiffness": castigliano_ratio(p)["stiffness"],
         "loc": loc,
         "loc_square": loc_sq,
+        "prestressed": prestressed_fundamental(robot),
     }
+
+
+def prestressed_fundamental(robot: Any) -> tuple[float, float]:
+    """(T0, f1) with the DEA's pretension: the thrust T0 = EI(π/l)² that holds the flat strip in the
+    sinusoid of Eq. 1, applied to the arch (its axial part only, via K + K_G) — an indicator (docs)."""
+    import math
+
+    from softbot.analyses.harmonic import static
+    from softbot.analyses.modes import modes
+    from softbot.analyses.prestress import axial_forces, with_prestress
+
+    p = robot.rayleigh_model()
+    T0 = p.Y * p.I * (math.pi / p.l) ** 2
+    m = robot.model
+    N = axial_forces(m, static(m, -robot.drive_pattern()).u)
+    N *= T0 / float(np.max(np.abs(N)))  # the arch (not the DEA spring in parallel) carries T0 at its crown
+    return T0, float(modes(with_prestress(m, N), n=1).frequencies_hz[0])
 
 
 def _rel(a: float, b: float) -> float:
@@ -150,6 +170,16 @@ def run() -> list[Row]:
             "factor 2",
             0.5 <= loc.peak_speed_m_s / 0.047 <= 2.0,
             f"square wave: {100 * sq.peak_speed_m_s:.2f} cm/s",
+        ),
+        Row(
+            "f_n FEM with the DEA pretension (axial K_G)",
+            None,
+            c["prestressed"][1],
+            "Hz",
+            "-",
+            None,
+            f"not in the paper: the thrust T0 = EI(pi/l)^2 = {c['prestressed'][0]:.2f} N holds the flat "
+            "strip in Eq. 1's shape; axial geometric stiffness only, an indicator (docs/bristle_robot.md, item 8)",
         ),
         Row(
             "mass per length mu1 (EF)",
