@@ -179,7 +179,7 @@ def run() -> list[Row]:
             "-",
             None,
             f"not in the paper: the thrust T0 = EI(pi/l)^2 = {c['prestressed'][0]:.2f} N holds the flat "
-            "strip in Eq. 1's shape; axial geometric stiffness only, an indicator (docs/bristle_robot.md, item 8)",
+            "strip in Eq. 1's shape; axial geometric stiffness only, an indicator (docs, item 8)",
         ),
         Row(
             "mass per length mu1 (EF)",
