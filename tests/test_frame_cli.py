@@ -33,6 +33,9 @@ def test_modes_fem_and_rayleigh(capsys, tmp_path) -> None:
     assert out["symmetry"][:2] == ["symmetric", "antisymmetric"]
     heavy = run_json(capsys, "modes", str(EXAMPLE), "--n", "1", "--set", "payload=9g")
     assert heavy["frequencies_hz"][0] < out["frequencies_hz"][0]
+    # a dotted name into the file, with its unit: a thinner central beam (EI ∝ t³) is softer
+    thin = run_json(capsys, "modes", str(EXAMPLE), "--n", "1", "--set", "sections.central.thickness=1.2mm")
+    assert thin["frequencies_hz"][0] < out["frequencies_hz"][0]
     ray = run_json(capsys, "modes", str(EXAMPLE), "--method", "rayleigh")
     assert ray["frequencies_hz"][0] == pytest.approx(24.29, rel=0.02) and "Rayleigh" in ray["method"]
     # a robot without a [rayleigh] table: Rayleigh's quotient of the frame's static deflection
