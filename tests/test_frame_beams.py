@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from scipy.linalg import null_space
 
 import softbot  # noqa: F401  (x64)
 from softbot.analyses.modes import MechanismError, modes
@@ -278,3 +279,71 @@ def test_mechanism_and_bad_parts_are_reported() -> None:
         fb.mass("A", -1.0)
     with pytest.raises(InputError, match="positive"):
         fb.spring("A", None, k=0.0, direction="x")
+
+
+def test_free_frame_has_exactly_three_rigid_body_modes() -> None:
+    """Invariants of assembly: K, M symmetric; M positive definite; an unsupported planar frame (curved
+    and straight members, springs between its nodes) stores no energy in the 3 rigid-body motions."""
+    fb = FrameBuilder()
+    fb.curve("arch", "sinusoidal arch", (-0.05, 0.0), 0.1, 0.03)
+    fb.node("D", -0.05, 0.0)
+    fb.node("D2", 0.05, 0.0)
+    fb.node("B", -0.06, -0.01)
+    fb.beam("D", "D2", SEC, elements=10, along="arch")
+    fb.beam("B", "D", SEC, elements=2, theory="timoshenko")
+    fb.spring("D", "D2", k=50.0)
+    fb.mass("B", 1e-3, inertia=1e-8)
+    m = fb.build()
+    K, M = m.K.toarray(), m.M.toarray()
+    np.testing.assert_allclose(K, K.T, atol=1e-9 * np.abs(K).max())
+    np.testing.assert_allclose(M, M.T, atol=1e-12 * np.abs(M).max())
+    assert np.linalg.eigvalsh(M).min() > 0
+    xy = m.xy
+    rigid = np.zeros((3, m.n_dof))
+    rigid[0, 0::3] = 1.0
+    rigid[1, 1::3] = 1.0
+    rigid[2, 0::3], rigid[2, 1::3], rigid[2, 2::3] = -xy[:, 1], xy[:, 0], 1.0  # small rotation about O
+    assert np.abs(rigid @ K @ rigid.T).max() < 1e-9 * np.abs(K).max()
+    w = np.linalg.eigvalsh(
+        np.linalg.solve(np.linalg.cholesky(M), np.linalg.solve(np.linalg.cholesky(M), K).T)
+    )
+    assert np.sum(np.abs(w) < 1e-8 * w.max()) == 3
+
+
+def test_element_invariants_for_random_sections() -> None:
+    """For any length and section: K is symmetric positive semi-definite with exactly the 3 planar
+    rigid-body motions in its null space, M is positive definite, and shear flexibility (Φ > 0) only
+    softens the element (energy of every deformation ≤ the Euler–Bernoulli one)."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=25, deadline=None)
+    @given(
+        L=st.floats(1e-3, 1.0),
+        EA=st.floats(1e2, 1e8),
+        EI=st.floats(1e-4, 1e2),
+        phi=st.floats(1e-3, 5.0),
+        seed=st.integers(0, 2**31 - 1),
+    )
+    def check(L: float, EA: float, EI: float, phi: float, seed: int) -> None:
+        K, M = element_matrices(
+            np.array([L, L]),
+            np.array([EA, EA]),
+            np.array([EI, EI]),
+            np.array([0.0, phi]),
+            np.array([1.0, 1.0]),
+            np.array([1e-3, 1e-3]),
+        )
+        for k in K:
+            np.testing.assert_allclose(k, k.T, rtol=1e-10, atol=1e-12 * np.abs(k).max())
+        rigid = np.array([[1, 0, 0, 1, 0, 0], [0, 1, 0, 0, 1, 0], [0, 0, 1, 0, L, 1]], dtype=float)
+        for k in K:
+            assert np.abs(rigid @ k @ rigid.T).max() <= 1e-9 * np.abs(k).max()
+            # positive definite on the complement of the rigid motions (Cholesky succeeds)
+            Q = null_space(rigid)
+            np.linalg.cholesky(Q.T @ k @ Q)
+        assert np.linalg.eigvalsh(M[0]).min() > 0
+        q = np.random.default_rng(seed).normal(size=6)
+        assert q @ K[1] @ q <= q @ K[0] @ q * (1 + 1e-9)
+
+    check()

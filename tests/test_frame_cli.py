@@ -33,8 +33,18 @@ def test_modes_fem_and_rayleigh(capsys, tmp_path) -> None:
     assert out["symmetry"][:2] == ["symmetric", "antisymmetric"]
     heavy = run_json(capsys, "modes", str(EXAMPLE), "--n", "1", "--set", "payload=9g")
     assert heavy["frequencies_hz"][0] < out["frequencies_hz"][0]
+    # a dotted name into the file, with its unit: a thinner central beam (EI ∝ t³) is softer
+    thin = run_json(capsys, "modes", str(EXAMPLE), "--n", "1", "--set", "sections.central.thickness=1.2mm")
+    assert thin["frequencies_hz"][0] < out["frequencies_hz"][0]
     ray = run_json(capsys, "modes", str(EXAMPLE), "--method", "rayleigh")
     assert ray["frequencies_hz"][0] == pytest.approx(24.29, rel=0.02) and "Rayleigh" in ray["method"]
+    # a robot without a [rayleigh] table: Rayleigh's quotient of the frame's static deflection
+    text = EXAMPLE.read_text()
+    no_table = tmp_path / "no_rayleigh.toml"
+    no_table.write_text(text[: text.index("[rayleigh]")])
+    gen = run_json(capsys, "modes", str(no_table), "--method", "rayleigh")
+    assert out["frequencies_hz"][0] <= gen["frequencies_hz"][0] <= 1.01 * out["frequencies_hz"][0]
+    assert "static deflection" in gen["method"]
     png = tmp_path / "modes.png"
     assert cli.main(["modes", str(EXAMPLE), "--n", "2", "--plot", str(png)]) == 0
     assert png.stat().st_size > 10_000
@@ -107,6 +117,7 @@ def test_bad_robot_files(tmp_path, capsys, text: str, pattern: str) -> None:
         (["modes", "missing.toml"], r"no such robot file"),
         (["modes", str(EXAMPLE), "--plot", "x.jpg"], r"--plot.*\.png"),
         (["modes", str(EXAMPLE), "--n", "0"], r"--n"),
+        (["response", str(EXAMPLE), "--set", "tau_A=0.5 s"], r"parameters\.tau_A: .*s\^\(1-B\)"),
     ],
 )
 def test_bad_command_lines(tmp_path, capsys, argv, pattern) -> None:
