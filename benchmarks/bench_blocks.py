@@ -17,8 +17,7 @@ import numpy as np
 
 import softbot  # noqa: F401
 from baseline_numpy import block_constants, block_gradient, fsolve_block, fsolve_chain
-from softbot.analyses.bending import solve_blocks, solve_chain
-from softbot.analyses.equilibrium import FixedNewton, batched
+from softbot.analyses.bending import solve_blocks_checked, solve_chain, solve_chains
 from softbot.components import dea_block as blk
 from softbot.models.chain import make_chain
 from softbot.models.designs import design
@@ -54,10 +53,9 @@ def run() -> dict:
                                                                                  jnp.asarray(lam))
     Vj, Wj = jnp.asarray(V), jnp.asarray(W)
     t = time.perf_counter()
-    th, ok = solve_blocks(P, Vj, Wj)
-    th.block_until_ready()
+    th, ok = solve_blocks_checked(P, Vj, Wj)
     compile_s = time.perf_counter() - t
-    dt = _best(lambda: solve_blocks(P, Vj, Wj)[0].block_until_ready())
+    dt = _best(lambda: solve_blocks_checked(P, Vj, Wj))
     n_base = 2000
     tb = time.perf_counter()
     ref = [fsolve_block(D[k], L[k], lam[k], V[k], W[k]) for k in range(n_base)]
@@ -92,14 +90,11 @@ def run() -> dict:
     NB = 20_000
     Vc = jnp.asarray(rng.uniform(0, 2.8e3, NB))
     Wc = jnp.asarray(rng.uniform(0, 0.2, NB))
-    fn = jax.jit(lambda v, w: batched(
-        lambda vv, ww: (lambda e: (e.x, e.converged & e.stable))(
-            solve_chain(chain, vv, ww, solver=FixedNewton(iters=4))), v, w, batch_size=512))
     t = time.perf_counter()
-    xs, oks = fn(Vc, Wc)
+    xs, oks = solve_chains(chain, Vc, Wc)
     xs.block_until_ready()
     compile_b = time.perf_counter() - t
-    dtb = _best(lambda: fn(Vc, Wc)[0].block_until_ready(), 3)
+    dtb = _best(lambda: solve_chains(chain, Vc, Wc)[0].block_until_ready(), 3)
     cases.append(_case("chain4_batched", "solves/s", NB / dtb, chain_base, compile_b,
                        ok_fraction=float(np.mean(np.asarray(oks)))))
 

@@ -110,3 +110,23 @@ def test_batched_fast_solver_agrees_with_globalised_newton():
     slow = jax.vmap(lambda p, v, w: solve_block(p, v, w, Newton()))(P, V, W)
     assert bool(fast.converged.all()) and bool(fast.stable.all())
     np.testing.assert_allclose(np.asarray(fast.x), np.asarray(slow.x), atol=1e-10)
+
+
+def test_parallel_batched_fast_path_agrees_and_never_overclaims():
+    from softbot.analyses.bending import solve_blocks, solve_blocks_checked
+    from softbot.analyses.equilibrium import FixedNewton
+
+    rng = np.random.default_rng(5)
+    n = 301  # odd: exercises the padding across devices
+    ids = rng.integers(1, 85, n)
+    ps = [blk.make_block(dict(zip(("D", "L", "lambda1"), design(int(i)), strict=True))) for i in ids]
+    P = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *ps)
+    V = jnp.asarray(rng.uniform(0, 2.8e3, n))
+    W = jnp.asarray(rng.uniform(0, 0.2, n))
+    th, ok = solve_blocks_checked(P, V, W)
+    ref = jax.vmap(lambda p, v, w: solve_block(p, v, w, Newton()))(P, V, W)
+    assert ok.all()
+    np.testing.assert_allclose(th, np.asarray(ref.x), atol=1e-10)
+    # one Newton step from 0 is never close enough: the fast path must not call it converged
+    th1, ok1 = solve_blocks(P, V, W, FixedNewton(iters=1, judge="last"))
+    assert not np.asarray(ok1).any()

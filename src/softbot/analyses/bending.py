@@ -30,9 +30,9 @@ from softbot.analyses.equilibrium import (
     Newton,
     PathResult,
     Solver,
-    batched,
     follow,
     minimize,
+    parallel_batched,
 )
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
@@ -172,18 +172,83 @@ def _path_result(path: PathResult, chain: ch.Chain, x: np.ndarray) -> BendResult
     )
 
 
-@partial(jax.jit, static_argnames=("solver", "batch_size"))
-def solve_blocks(
-    p: blk.BlockParams, voltage: Array, load: Array, solver: Solver = FixedNewton(), batch_size: int = 1024
-) -> tuple[Array, Array]:
-    """Many independent single-block equilibria at once (leading axis of every argument).
+FAST_BLOCK_SOLVER = FixedNewton(iters=5, max_step=0.8, judge="last")
 
-    Returns (θ, ok) with ok = converged & stable. Only what is needed leaves the kernel: asking XLA for
-    every field of ``Equilibrium`` over a large batch costs about half the throughput.
-    """
 
+def _block_point(solver: Solver):
+    return _BLOCK_POINT.setdefault(solver, _make_block_point(solver))
+
+
+def _make_block_point(solver: Solver):
     def one(pp: blk.BlockParams, v: Array, w: Array) -> tuple[Array, Array]:
         r = minimize(sb.energy, jnp.asarray(0.0), (v, w, pp), solver)
         return r.x, r.converged & r.stable
 
-    return batched(one, p, voltage, load, batch_size=batch_size)
+    return one
+
+
+_BLOCK_POINT: dict[Solver, object] = {}
+
+
+def solve_blocks(
+    p: blk.BlockParams,
+    voltage: Array,
+    load: Array,
+    solver: Solver = FAST_BLOCK_SOLVER,
+    batch_size: int = 2048,
+) -> tuple[Array, Array]:
+    """Many independent single-block equilibria at once (leading axis of every argument), split
+    across the CPU cores.
+
+    Returns (θ, ok) with ok = converged & stable. Only what is needed leaves the kernel: asking XLA for
+    every field of ``Equilibrium`` over a large batch costs about half the throughput.
+    """
+    return parallel_batched(
+        _block_point(solver), p, jnp.asarray(voltage), jnp.asarray(load), batch_size=batch_size
+    )
+
+
+def solve_blocks_checked(p: blk.BlockParams, voltage: Array, load: Array) -> tuple[np.ndarray, np.ndarray]:
+    """``solve_blocks`` with the fast solver, then the points it could not certify re-solved carefully
+    (more Newton steps, then globalised Newton). ok is False only where no stable equilibrium was found."""
+    th, ok = (np.array(a) for a in solve_blocks(p, voltage, load))
+    bad = np.flatnonzero(~ok)
+    for solver in (FixedNewton(iters=12), Newton(max_iter=80)):
+        if bad.size == 0:
+            break
+        # pad to a power of two so that a different count of hard points does not recompile
+        size = 1 << int(np.ceil(np.log2(bad.size)))
+        idx = np.concatenate([bad, np.full(size - bad.size, bad[-1])])
+        sub = jax.tree_util.tree_map(lambda x, idx=idx: x[idx], p)
+        v = jnp.asarray(np.asarray(voltage)[idx])
+        w = jnp.asarray(np.asarray(load)[idx])
+        t2, ok2 = (np.asarray(a)[: bad.size] for a in solve_blocks(sub, v, w, solver, 256))
+        th[bad], ok[bad] = t2, ok2
+        bad = bad[~ok2]
+    return th, ok
+
+
+CHAIN_BATCH_SOLVER = FixedNewton(iters=4)
+
+
+def solve_chains(
+    chain: ch.Chain, voltage: Array, load: Array, solver: Solver = CHAIN_BATCH_SOLVER, batch_size: int = 512
+) -> tuple[Array, Array]:
+    """One chain design at many (voltage, tip weight) pairs, split across the CPU cores: (θ (N, m), ok)."""
+    return parallel_batched(_chain_point(chain, solver), jnp.asarray(voltage), jnp.asarray(load),
+                            batch_size=batch_size)
+
+
+_CHAIN_POINT: dict[tuple[int, Solver], object] = {}
+
+
+def _chain_point(chain: ch.Chain, solver: Solver):
+    key = (id(chain), solver)
+    if key not in _CHAIN_POINT:
+
+        def one(v: Array, w: Array) -> tuple[Array, Array]:
+            r = solve_chain(chain, v, w, solver=solver)
+            return r.x, r.converged & r.stable
+
+        _CHAIN_POINT[key] = one
+    return _CHAIN_POINT[key]

@@ -102,9 +102,16 @@ class FixedNewton:
     xtol: float = 1e-9
     max_step: float = 0.5
     require_convex: bool = False
+    # "next": judge by the Newton step that would follow the last one (one more derivative evaluation).
+    # "last": judge by the last step taken, which must be below ``xtol_last``; Newton converges
+    # quadratically, so the error left is of order step² (< 1e-13 rad for the default) — the fast path.
+    judge: str = "next"
+    xtol_last: float = 3e-7
 
     def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
         x0 = jnp.asarray(x0, dtype=float)
+        if self.judge == "last":
+            return self._minimize_last(f, x0, args)
 
         def body(_: int, s: tuple) -> tuple:
             x, _step, convex = s
@@ -124,12 +131,35 @@ class FixedNewton:
             0, self.iters, body, (x0, jnp.asarray(jnp.inf), jnp.asarray(True)), unroll=x0.ndim == 0
         )
         res = _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
+        return self._convex_gate(res, convex)
+
+    def _convex_gate(self, res: Equilibrium, convex: Array) -> Equilibrium:
         if self.require_convex:
             res = Equilibrium(
                 x=res.x, step=res.step, min_eig=res.min_eig, iterations=res.iterations,
                 converged=res.converged & convex, stable=res.stable,
             )
         return res
+
+    def _minimize_last(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+        x, d, H, convex = x0, jnp.asarray(jnp.inf), jnp.asarray(jnp.nan), jnp.asarray(True)
+        for _ in range(self.iters):
+            g, H = _derivs(f, x, args)
+            lam = _min_eig(H)
+            convex = convex & (lam > 0)
+            if x.ndim == 0:
+                d = jnp.where(H > 0, -g / H, -jnp.sign(g) * self.max_step)
+            else:
+                d = -jnp.linalg.solve(H, g)
+            d = _cap(d, self.max_step)
+            x = x + d
+        step = jnp.max(jnp.abs(d))
+        lam = _min_eig(H)
+        res = Equilibrium(
+            x=x, step=step, min_eig=lam, iterations=jnp.asarray(self.iters),
+            converged=step < self.xtol_last, stable=lam > 0,
+        )
+        return self._convex_gate(res, convex)
 
 
 @dataclass(frozen=True)
@@ -213,6 +243,46 @@ def batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
     """``vmap(fn)(*xs)`` evaluated in chunks of ``batch_size``: the working set stays in cache, which on
     a CPU is worth about 2x over one vmap across a large batch. Leading axes of ``xs`` must agree."""
     return jax.lax.map(lambda a: fn(*a), xs, batch_size=batch_size)
+
+
+def parallel_batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
+    """``batched`` split across the local CPU devices (one per core, see ``softbot/__init__``).
+
+    The batch is padded to a multiple of the device count with copies of its last item, and the padding
+    is cut off again. Not for use inside ``jit``: it is the outermost layer of a batched solve.
+    """
+    nd = jax.local_device_count()
+    n = jax.tree_util.tree_leaves(xs)[0].shape[0]
+    if nd == 1 or n < 2 * nd:
+        return _batched_jit(fn, batch_size)(*xs)
+    per = -(-n // nd)
+    pad = per * nd - n
+
+    def split(x: Array) -> Array:
+        x = jnp.asarray(x)
+        if pad:
+            x = jnp.concatenate([x, jnp.repeat(x[-1:], pad, axis=0)])
+        return x.reshape((nd, per) + x.shape[1:])
+
+    out = _pmapped(fn, batch_size)(*jax.tree_util.tree_map(split, xs))
+    return jax.tree_util.tree_map(lambda y: y.reshape((nd * per,) + y.shape[2:])[:n], out)
+
+
+_PAR_CACHE: dict[tuple[Any, int, str], Any] = {}
+
+
+def _pmapped(fn: Callable[..., Any], batch_size: int) -> Any:
+    key = (fn, batch_size, "pmap")
+    if key not in _PAR_CACHE:
+        _PAR_CACHE[key] = jax.pmap(lambda *a: batched(fn, *a, batch_size=batch_size))
+    return _PAR_CACHE[key]
+
+
+def _batched_jit(fn: Callable[..., Any], batch_size: int) -> Any:
+    key = (fn, batch_size, "jit")
+    if key not in _PAR_CACHE:
+        _PAR_CACHE[key] = jax.jit(lambda *a: batched(fn, *a, batch_size=batch_size))
+    return _PAR_CACHE[key]
 
 
 def minimize(f: Energy, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:
