@@ -145,15 +145,7 @@ class FrameRobot:
         d = self._need_drive()
         m = self.model
         if d.between is not None:
-            if len(d.between) != 2:
-                raise InputError("drive.between", "must name two nodes")
-            a, b = (m.node_index(n) for n in d.between)
-            e = m.xy[b] - m.xy[a]
-            e = e / np.linalg.norm(e)
-            f = np.zeros(m.n_dof)
-            f[3 * a : 3 * a + 2] -= e
-            f[3 * b : 3 * b + 2] += e
-            return f
+            return _pair_vector(m, d.between, "drive.between")
         if d.node is None or d.direction is None:
             raise InputError("drive", "give between = [a, b] or node and direction")
         return m.load({(d.node, d.direction): 1.0})
@@ -163,15 +155,7 @@ class FrameRobot:
         d = self._need_drive().measure
         m = self.model
         if d.between is not None:
-            if len(d.between) != 2:
-                raise InputError("drive.measure.between", "must name two nodes")
-            a, b = (m.node_index(n) for n in d.between)
-            e = m.xy[b] - m.xy[a]
-            e = e / np.linalg.norm(e)
-            g = np.zeros(m.n_dof)
-            g[3 * a : 3 * a + 2] -= e
-            g[3 * b : 3 * b + 2] += e
-            return g
+            return _pair_vector(m, d.between, "drive.measure.between")
         if d.node is None or d.direction is None:
             raise InputError("drive.measure", "give node and direction, or between = [a, b]")
         return m.dof(d.node, d.direction)
@@ -300,3 +284,17 @@ def sweep_outputs(doc: dict[str, Any]) -> dict[str, float | bool]:
             drive_force_n=loc.force_n,
         )
     return out
+
+
+def _pair_vector(m: Any, between: list[str], field: str) -> np.ndarray:
+    """Unit pair vector g of nodes a, b: as a load, equal and opposite forces along a–b; as a
+    measurement, g·u is the change of the distance a–b."""
+    if len(between) != 2:
+        raise InputError(field, "must name two nodes")
+    a, b = (m.node_index(n) for n in between)
+    e = m.xy[b] - m.xy[a]
+    e = e / np.linalg.norm(e)
+    g = np.zeros(m.n_dof)
+    g[3 * a : 3 * a + 2] -= e
+    g[3 * b : 3 * b + 2] += e
+    return g
