@@ -112,12 +112,12 @@ def test_batched_fast_solver_agrees_with_globalised_newton():
     np.testing.assert_allclose(np.asarray(fast.x), np.asarray(slow.x), atol=1e-10)
 
 
-def test_parallel_batched_fast_path_agrees_and_never_overclaims():
+def test_batched_fast_path_agrees_and_never_overclaims():
     from softbot.analyses.bending import solve_blocks, solve_blocks_checked
     from softbot.analyses.equilibrium import FixedNewton
 
     rng = np.random.default_rng(5)
-    n = 301  # odd: exercises the padding across devices
+    n = 301  # not a multiple of the batch size
     ids = rng.integers(1, 85, n)
     ps = [blk.make_block(dict(zip(("D", "L", "lambda1"), design(int(i)), strict=True))) for i in ids]
     P = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *ps)

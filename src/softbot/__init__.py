@@ -4,17 +4,7 @@ The numerical core is JAX in float64; importing softbot switches x64 on once, he
 module below may assume it.
 """
 
-import os as _os
-
-# One XLA CPU device per core, so that large batches can be split across cores (``analyses.equilibrium.
-# parallel_batched``); a single jitted computation still runs on device 0. Must precede JAX's backend
-# start-up; an explicit setting in XLA_FLAGS wins.
-if "xla_force_host_platform_device_count" not in _os.environ.get("XLA_FLAGS", ""):
-    _os.environ["XLA_FLAGS"] = (
-        _os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={_os.cpu_count() or 1}"
-    ).strip()
-
-import jax as _jax  # noqa: E402
+import jax as _jax
 
 _jax.config.update("jax_enable_x64", True)
 

@@ -31,8 +31,8 @@ from softbot.analyses.equilibrium import (
     PathResult,
     Solver,
     follow,
+    jit_batched,
     minimize,
-    parallel_batched,
 )
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
@@ -197,13 +197,12 @@ def solve_blocks(
     solver: Solver = FAST_BLOCK_SOLVER,
     batch_size: int = 2048,
 ) -> tuple[Array, Array]:
-    """Many independent single-block equilibria at once (leading axis of every argument), split
-    across the CPU cores.
+    """Many independent single-block equilibria at once (leading axis of every argument).
 
     Returns (θ, ok) with ok = converged & stable. Only what is needed leaves the kernel: asking XLA for
     every field of ``Equilibrium`` over a large batch costs about half the throughput.
     """
-    return parallel_batched(
+    return jit_batched(
         _block_point(solver), p, jnp.asarray(voltage), jnp.asarray(load), batch_size=batch_size
     )
 
@@ -234,8 +233,8 @@ CHAIN_BATCH_SOLVER = FixedNewton(iters=4)
 def solve_chains(
     chain: ch.Chain, voltage: Array, load: Array, solver: Solver = CHAIN_BATCH_SOLVER, batch_size: int = 512
 ) -> tuple[Array, Array]:
-    """One chain design at many (voltage, tip weight) pairs, split across the CPU cores: (θ (N, m), ok)."""
-    return parallel_batched(_chain_point(chain, solver), jnp.asarray(voltage), jnp.asarray(load),
+    """One chain design at many (voltage, tip weight) pairs: (θ (N, m), ok)."""
+    return jit_batched(_chain_point(chain, solver), jnp.asarray(voltage), jnp.asarray(load),
                             batch_size=batch_size)
 
 

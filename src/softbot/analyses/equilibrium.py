@@ -245,44 +245,19 @@ def batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
     return jax.lax.map(lambda a: fn(*a), xs, batch_size=batch_size)
 
 
-def parallel_batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
-    """``batched`` split across the local CPU devices (one per core, see ``softbot/__init__``).
+def jit_batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
+    """``batched`` under one cached ``jit`` per (fn, batch_size): the outermost layer of a batched solve.
 
-    The batch is padded to a multiple of the device count with copies of its last item, and the padding
-    is cut off again. Not for use inside ``jit``: it is the outermost layer of a batched solve.
+    (Splitting the batch over one XLA CPU device per core with ``pmap`` ran 1.6x faster here, but a
+    4-block chain batch of 1024 then hung in XLA; softbot stays on one device until that is understood.)
     """
-    nd = jax.local_device_count()
-    n = jax.tree_util.tree_leaves(xs)[0].shape[0]
-    if nd == 1 or n < 2 * nd:
-        return _batched_jit(fn, batch_size)(*xs)
-    per = -(-n // nd)
-    pad = per * nd - n
-
-    def split(x: Array) -> Array:
-        x = jnp.asarray(x)
-        if pad:
-            x = jnp.concatenate([x, jnp.repeat(x[-1:], pad, axis=0)])
-        return x.reshape((nd, per) + x.shape[1:])
-
-    out = _pmapped(fn, batch_size)(*jax.tree_util.tree_map(split, xs))
-    return jax.tree_util.tree_map(lambda y: y.reshape((nd * per,) + y.shape[2:])[:n], out)
+    key = (fn, batch_size)
+    if key not in _BATCH_CACHE:
+        _BATCH_CACHE[key] = jax.jit(lambda *a: batched(fn, *a, batch_size=batch_size))
+    return _BATCH_CACHE[key](*xs)
 
 
-_PAR_CACHE: dict[tuple[Any, int, str], Any] = {}
-
-
-def _pmapped(fn: Callable[..., Any], batch_size: int) -> Any:
-    key = (fn, batch_size, "pmap")
-    if key not in _PAR_CACHE:
-        _PAR_CACHE[key] = jax.pmap(lambda *a: batched(fn, *a, batch_size=batch_size))
-    return _PAR_CACHE[key]
-
-
-def _batched_jit(fn: Callable[..., Any], batch_size: int) -> Any:
-    key = (fn, batch_size, "jit")
-    if key not in _PAR_CACHE:
-        _PAR_CACHE[key] = jax.jit(lambda *a: batched(fn, *a, batch_size=batch_size))
-    return _PAR_CACHE[key]
+_BATCH_CACHE: dict[tuple[Any, int], Any] = {}
 
 
 def minimize(f: Energy, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:
