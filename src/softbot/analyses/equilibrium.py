@@ -118,12 +118,7 @@ class FixedNewton:
             g, H = _derivs(f, x, args)
             if self.require_convex:
                 convex = convex & (_min_eig(H) > 0)
-            if x.ndim == 0:
-                d = jnp.where(H > 0, -g / H, -jnp.sign(g) * self.max_step)
-            else:
-                d = -jnp.linalg.solve(H, g)
-                d = jnp.where(jnp.dot(d, g) < 0, d, -g / jnp.max(jnp.abs(jnp.diag(H))))
-            d = _cap(d, self.max_step)
+            d = self._direction(g, H)
             return x + d, jnp.max(jnp.abs(d)), convex
 
         # scalar problems unroll (small graphs, faster batched); vector ones loop (fast compiles)
@@ -132,6 +127,16 @@ class FixedNewton:
         )
         res = _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
         return self._convex_gate(res, convex)
+
+    def _direction(self, g: Array, H: Array) -> Array:
+        """Capped Newton step; where it is not a descent direction (H not positive definite), a
+        scaled gradient step instead (such an iterate is never certified as converged)."""
+        if H.ndim == 0:
+            d = jnp.where(H > 0, -g / H, -jnp.sign(g) * self.max_step)
+        else:
+            d = -jnp.linalg.solve(H, g)
+            d = jnp.where(jnp.dot(d, g) < 0, d, -g / jnp.max(jnp.abs(jnp.diag(H))))
+        return _cap(d, self.max_step)
 
     def _convex_gate(self, res: Equilibrium, convex: Array) -> Equilibrium:
         if self.require_convex:
@@ -147,11 +152,7 @@ class FixedNewton:
             g, H = _derivs(f, x, args)
             lam = _min_eig(H)
             convex = convex & (lam > 0)
-            if x.ndim == 0:
-                d = jnp.where(H > 0, -g / H, -jnp.sign(g) * self.max_step)
-            else:
-                d = -jnp.linalg.solve(H, g)
-            d = _cap(d, self.max_step)
+            d = self._direction(g, H)
             x = x + d
         step = jnp.max(jnp.abs(d))
         lam = _min_eig(H)

@@ -258,23 +258,20 @@ def section_from_spec(name: str, s: SectionSpec, q: Quantities) -> Section:
 
 
 def _area(s: SectionSpec, q: Quantities, where: str) -> float:
-    if s.A is None:
-        raise InputError(where, "give width and thickness, or A and I")
-    return (
-        float(ureg.Quantity(str(s.A)).to("m**2").magnitude)
-        if isinstance(s.A, str)
-        else _no_bare(where + ".A")
-    )
+    return _given_section_quantity(s.A, "m**2", where, "A")
 
 
 def _second_moment(s: SectionSpec, q: Quantities, where: str) -> float:
-    if s.I is None:
+    return _given_section_quantity(s.I, "m**4", where, "I")
+
+
+def _given_section_quantity(value: object, unit: str, where: str, name: str) -> float:
+    """A or I typed directly (with a unit) instead of width and thickness."""
+    if value is None:
         raise InputError(where, "give width and thickness, or A and I")
-    return (
-        float(ureg.Quantity(str(s.I)).to("m**4").magnitude)
-        if isinstance(s.I, str)
-        else _no_bare(where + ".I")
-    )
+    if isinstance(value, str):
+        return float(ureg.Quantity(str(value)).to(unit).magnitude)
+    return _no_bare(f"{where}.{name}")
 
 
 def _no_bare(field: str) -> float:
