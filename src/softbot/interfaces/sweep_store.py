@@ -1,0 +1,129 @@
+"""A sweep's points kept on disk as they are computed, so an interrupted run loses nothing.
+
+The store is a folder ``OUT.parts/`` beside the sweep's output: ``manifest.json`` (what the sweep
+is: the robot document, the axes, the outputs; a resumed run must be the same sweep) and one small
+NetCDF file per finished chunk of points (``chunk-<first>-<count>.nc``, dimension ``point``: the
+flat index into the sweep's grid). Each chunk file is written beside and renamed into place
+(``interfaces.files.atomic_write``), so a chunk is on disk whole or not at all, whatever kills the
+process (Ctrl-C, SIGKILL, a full disk). ``--resume`` reads the finished chunks, computes only the
+points no chunk holds, and the final file is assembled from the chunks in point order: it equals an
+uninterrupted run's, with no point computed twice. A chunk of points that failed to compute (the
+model raised) is a finished chunk too: its reasons are kept, as in an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from softbot.errors import InputError
+from softbot.interfaces.files import atomic_write, atomic_write_text
+
+
+def spec_digest(spec: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()
+
+
+@dataclass
+class Chunk:
+    points: np.ndarray  # flat indices into the sweep's grid
+    outputs: dict[str, np.ndarray]  # float per point (NaN where failed)
+    failed: np.ndarray  # bool per point
+    reasons: np.ndarray  # str per point ("" where fine)
+
+
+class SweepStore:
+    """The finished chunks of one sweep (see the module docstring)."""
+
+    def __init__(self, folder: Path, spec: dict[str, Any]):
+        self.folder = Path(folder)
+        self.spec = spec
+        self.digest = spec_digest(spec)
+
+    @classmethod
+    def open(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore:
+        """The store for the sweep written to ``output``: new, or (``resume``) the one an earlier run of the
+        same sweep left. A store left by an interrupted run is never overwritten without ``--resume``."""
+        folder = Path(str(output) + ".parts")
+        store = cls(folder, spec)
+        manifest = folder / "manifest.json"
+        if folder.exists() and manifest.exists():
+            old = json.loads(manifest.read_text())
+            if not resume:
+                raise InputError("--out", f"{str(folder)!r} holds an interrupted run of a sweep: add --resume to "
+                                          "continue it, or remove the folder to start again")
+            if old.get("digest") != store.digest:
+                raise InputError("--resume", f"{str(folder)!r} holds a different sweep (other robot, axes or outputs"
+                                             "): remove it, or run the sweep it was started with")
+            return store
+        if resume and not folder.exists():
+            raise InputError("--resume", f"no interrupted run to resume: {str(folder)!r} does not exist")
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(manifest, json.dumps({"digest": store.digest, "spec": spec}, default=str, indent=1))
+        except OSError as exc:
+            raise InputError("--out", f"cannot write to {str(folder)!r}: {exc.strerror or exc}") from None
+        return store
+
+    def _files(self) -> list[Path]:
+        return sorted(self.folder.glob("chunk-*.nc"))
+
+    def chunks(self) -> Iterable[Chunk]:
+        import xarray as xr
+
+        for path in self._files():
+            with xr.open_dataset(path, engine="scipy") as ds:
+                ds = ds.load()
+            outputs = {k: np.asarray(ds[k].values, dtype=float) for k in ds.data_vars if k not in ("failed", "reason")}
+            yield Chunk(np.asarray(ds["point"].values, dtype=np.int64), outputs,
+                        np.asarray(ds["failed"].values, dtype=bool), np.asarray(ds["reason"].values, dtype=str))
+
+    def done(self) -> set[int]:
+        """Flat indices of the points a finished chunk holds."""
+        return {int(p) for c in self.chunks() for p in c.points}
+
+    def write(self, chunk: Chunk) -> None:
+        """Keep one finished chunk (atomically: whole or not at all)."""
+        import xarray as xr
+
+        pts = np.asarray(chunk.points, dtype=np.int64)
+        data: dict[str, Any] = {k: ("point", np.asarray(v, dtype=float)) for k, v in chunk.outputs.items()}
+        data["failed"] = ("point", np.asarray(chunk.failed, dtype=np.int8))
+        data["reason"] = ("point", np.asarray(chunk.reasons, dtype=str))
+        ds = xr.Dataset(data, coords={"point": pts})
+        name = f"chunk-{int(pts[0]) if pts.size else 0:09d}-{pts.size}.nc"
+        try:
+            atomic_write(self.folder / name, lambda f: f.write(ds.to_netcdf(engine="scipy")))
+        except OSError as exc:
+            raise InputError("--out", f"cannot keep finished points in {str(self.folder)!r}: "
+                                      f"{exc.strerror or exc}") from None
+
+    def gather(self, n_points: int, names: Iterable[str]) -> Chunk:
+        """Every kept point in point order; raises if a point is missing or kept twice."""
+        names = list(names)
+        outputs = {k: np.full(n_points, np.nan) for k in names}
+        failed = np.zeros(n_points, dtype=bool)
+        reasons = np.full(n_points, "", dtype=object)
+        seen = np.zeros(n_points, dtype=np.int64)
+        for c in self.chunks():
+            seen[c.points] += 1
+            for k in names:
+                if k in c.outputs:
+                    outputs[k][c.points] = c.outputs[k]
+            failed[c.points] = c.failed
+            reasons[c.points] = c.reasons
+        if np.any(seen != 1):
+            bad = np.nonzero(seen != 1)[0]
+            raise RuntimeError(f"sweep store {self.folder}: {bad.size} points missing or kept twice "
+                               f"(first {int(bad[0])})")
+        return Chunk(np.arange(n_points), outputs, failed, reasons)
+
+    def remove(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)

@@ -1,0 +1,61 @@
+"""The resumable store of a sweep's finished points (interfaces/sweep_store.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from softbot.errors import InputError
+from softbot.interfaces.sweep_store import Chunk, SweepStore
+
+
+def _chunk(points: list[int]) -> Chunk:
+    p = np.asarray(points)
+    return Chunk(p, {"f1_hz": p * 1.5, "ok": (p % 2).astype(float)}, p == 3,
+                 np.array(["boom" if i == 3 else "" for i in points], dtype=object))
+
+
+def test_chunks_gather_in_point_order(tmp_path):
+    s = SweepStore.open(tmp_path / "out.csv", {"axes": [1, 2]}, resume=False)
+    s.write(_chunk([4, 5]))
+    s.write(_chunk([0, 1, 2, 3]))
+    assert s.done() == {0, 1, 2, 3, 4, 5}
+    g = s.gather(6, ["f1_hz", "ok"])
+    np.testing.assert_array_equal(g.outputs["f1_hz"], np.arange(6) * 1.5)
+    assert g.failed.tolist() == [False, False, False, True, False, False]
+    assert g.reasons[3] == "boom" and g.reasons[0] == ""
+
+
+def test_missing_or_duplicate_points_are_an_error(tmp_path):
+    s = SweepStore.open(tmp_path / "out.csv", {"a": 1}, resume=False)
+    s.write(_chunk([0, 1]))
+    with pytest.raises(RuntimeError, match="missing or kept twice"):
+        s.gather(3, ["f1_hz"])
+    s.write(_chunk([1, 2]))
+    with pytest.raises(RuntimeError, match="missing or kept twice"):
+        s.gather(3, ["f1_hz"])
+
+
+def test_resume_rules(tmp_path):
+    out = tmp_path / "out.nc"
+    with pytest.raises(InputError, match="no interrupted run"):
+        SweepStore.open(out, {"a": 1}, resume=True)
+    SweepStore.open(out, {"a": 1}, resume=False).write(_chunk([0]))
+    with pytest.raises(InputError, match="--resume to continue"):
+        SweepStore.open(out, {"a": 1}, resume=False)
+    with pytest.raises(InputError, match="different sweep"):
+        SweepStore.open(out, {"a": 2}, resume=True)
+    assert SweepStore.open(out, {"a": 1}, resume=True).done() == {0}
+
+
+def test_no_part_file_survives_a_failed_write(tmp_path, monkeypatch):
+    s = SweepStore.open(tmp_path / "o.csv", {"a": 1}, resume=False)
+    import xarray as xr
+
+    def boom(self, *a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", boom)
+    with pytest.raises(InputError, match="No space left"):
+        s.write(_chunk([0, 1]))
+    assert not list(s.folder.glob("*.part")) and s.done() == set()
