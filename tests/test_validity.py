@@ -255,3 +255,33 @@ def test_a_refusal_imports_no_jax():
             "except InputError as e:\n    print(e.field)\nprint('jax' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["rod_diameter", "False"]
+
+
+OPS = {("max", False): "≤", ("max", True): "<", ("min", False): "≥", ("min", True): ">"}
+
+
+def doc_row(b: val.Bound) -> str:
+    """The row of docs/validity.md for one bound (``python tests/test_validity.py`` prints them all)."""
+    lim = f"`{b.limit_of.name}`" if b.limit_of else b.limit_text
+
+    def cell(s: str) -> str:
+        return s.replace("|", "\\|")
+
+    return (f"| `{b.name}` | `{b.quantity.name}` | {b.kind} | {OPS[(b.side, b.open)]} {lim} | {cell(b.reason)} "
+            f"| {cell(b.source)} |")
+
+
+def test_the_docs_table_lists_every_bound_as_the_data_has_it():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "validity.md").read_text(encoding="utf-8")
+    missing = [b.name for _, b in ALL if doc_row(b) not in doc]
+    assert not missing, f"docs/validity.md is out of date for {missing} (python tests/test_validity.py prints rows)"
+
+
+if __name__ == "__main__":
+    for fam in val.families():
+        print(f"## {fam}\n")
+        for bb in val.bounds(fam):
+            print(doc_row(bb))
+        print()
