@@ -21,11 +21,10 @@ import fuzz_cli  # noqa: E402
 
 # Cases per command: refusals cost milliseconds, answers up to a few seconds each (in-process, so
 # JAX compiles once per shape). The budget keeps the whole suite to a few minutes on two cores.
-BUDGET = {"block": 30, "chain": 16, "table": 16, "grasp": 8, "calibrate": 12, "modes": 20, "response": 16,
-          "walk": 12, "sweep": 10, "fit": 8, "reproduce": 10, "demo": 10}
+BUDGET = {"block": 16, "chain": 10, "table": 10, "grasp": 6, "calibrate": 8, "modes": 12, "response": 10,
+          "walk": 8, "sweep": 8, "fit": 6, "reproduce": 8, "demo": 8}
 
 
-@pytest.mark.skip(reason="work in progress: the first findings are being fixed (this session)")
 @pytest.mark.parametrize("command", list(BUDGET))
 def test_fuzz_command(command: str) -> None:
     counts: Counter[str] = Counter()

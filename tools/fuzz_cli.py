@@ -296,16 +296,18 @@ def _watch_nonfinite() -> None:
     from softbot import results
     from softbot.interfaces.cli import common
 
-    def nonfinite(x: Any) -> bool:
-        try:
-            a = np.asarray(x, dtype=float)
-        except (TypeError, ValueError):
-            if isinstance(x, dict):
-                return any(nonfinite(v) for v in x.values())
-            if isinstance(x, list | tuple):
-                return any(nonfinite(v) for v in x)
+    def nonfinite(x: Any) -> bool:  # None is "none", not a number: np.asarray(None, float) would be NaN
+        if x is None or isinstance(x, str | bytes | bool):
             return False
-        return bool(a.size) and not bool(np.all(np.isfinite(a)))
+        if isinstance(x, dict):
+            return any(nonfinite(v) for v in x.values())
+        if isinstance(x, list | tuple):
+            return any(nonfinite(v) for v in x)
+        try:
+            a = np.asarray(x)
+        except (TypeError, ValueError):
+            return False
+        return a.dtype.kind in "fc" and bool(a.size) and not bool(np.all(np.isfinite(a)))
 
     for mod, name in ((common, "jsonable"), (results, "json_ready")):
         fn = getattr(mod, name)
