@@ -1,10 +1,10 @@
-# Quick start:  make demo   (runs `softbot demo`)   |   make test   (lint, type-check, tests)
+# Quick start:  make demo   (runs `softbot demo`)   |   make test   (lint, type-check, import layers, tests)
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck bench clean
+.PHONY: demo test lint typecheck imports bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -21,7 +21,11 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-test: lint typecheck
+# the layers contract and the no-cycles contract in pyproject.toml ([tool.importlinter])
+imports: $(STAMP)
+	$(BIN)/lint-imports
+
+test: lint typecheck imports
 	$(BIN)/python -m pytest -n 2 tests
 
 bench: $(STAMP)
