@@ -23,7 +23,7 @@ typecheck: $(STAMP)
 
 # the layers contract and the no-cycles contract in pyproject.toml ([tool.importlinter])
 imports: $(STAMP)
-	$(BIN)/lint-imports
+	$(BIN)/lint-imports --no-cache
 
 test: lint typecheck imports
 	$(BIN)/python -m pytest -n 2 tests

@@ -7,9 +7,9 @@ from softbot.analyses.bending import solve_block
 from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
 from softbot.errors import InputError
-from softbot.interfaces.measurements import Measurements, read_measurements
 from softbot.models.designs import design
 from softbot.studies.calibrate import calibrate, make_predictor
+from softbot.studies.measurements import Measurements, read_measurements
 
 TRUTH = {"E_NiTi": 44e9, "A_lambda1": 0.945, "A_lambda2": 0.925}
 

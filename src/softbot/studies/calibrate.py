@@ -28,8 +28,8 @@ from scipy.optimize import least_squares
 from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
 from softbot.errors import InputError
-from softbot.interfaces.measurements import Measurements
 from softbot.models import single_block as sb
+from softbot.studies.measurements import Measurements
 
 FITTABLE = tuple(k for k in blk.BLOCK_PARAMETERS if k not in ("D", "L", "lambda1"))
 SQUARE_TOL_RAD = 1e-9  # an exactly determined system counts as solved when every residual is below this

@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from softbot.errors import InputError
-from softbot.interfaces.measurements import Measurements
 from softbot.models.designs import design
 from softbot.studies.calibrate import calibrate
+from softbot.studies.measurements import Measurements
 from softbot.studies.table import lookup_table
 
 STATED_RANGE_DEG = (3.0, 30.0)  # paper, Section 4: "approximately from 3° to 30°"

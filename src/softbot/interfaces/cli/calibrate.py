@@ -42,8 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from softbot.interfaces.measurements import read_measurements
     from softbot.studies.calibrate import FITTABLE, calibrate
+    from softbot.studies.measurements import read_measurements
 
     check_png_path(args.plot)
     names = [n.strip() for n in args.fit.split(",")]
