@@ -1,6 +1,7 @@
 """Stick–slip engine: batched JAX (vmap over drive frequencies) vs SciPy solve_ivp event-driven reference.
 
-Both integrate the same cases (softbot.analyses.stickslip_examples): a block on a shaken base with
+Both integrate the same cases (tests/stickslip_examples.py: test fixtures, kept with the tests, not
+shipped in the package): a block on a shaken base with
 ratchet friction (1 contact) and a body with two feet (2 contacts). Rates are simulated foot-cycles
 per second (cases x cycles x contacts / wall time); compile time is reported apart. The reference
 runs on a subset of the cases (it is slow) and its per-foot-cycle rate is what is compared. The
@@ -10,7 +11,9 @@ bought with accuracy.
 
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import jax
@@ -18,9 +21,11 @@ import jax.numpy as jnp
 import numpy as np
 
 import softbot  # noqa: F401
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the cases are test fixtures
+import stickslip_examples as ex
 from softbot.analyses import stickslip as ss
-from softbot.analyses import stickslip_examples as ex
-from softbot.analyses.stickslip_reference import reference_simulate
+from stickslip_reference import reference_simulate
 
 N_CASES = 64
 N_REF = 6

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import softbot  # noqa: F401  (x64)
+import stickslip_examples as ex
 from softbot.analyses import stickslip as ss
-from softbot.analyses import stickslip_examples as ex
-from softbot.analyses.stickslip_reference import reference_simulate
 from softbot.laws.friction import friction_impulse
+from stickslip_reference import reference_simulate
 
 SIM = jax.jit(ss.simulate, static_argnums=(3, 4))
 M = 0.01

@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 
 import softbot  # noqa: F401  (x64)
+import stickslip_examples as ex
 from softbot.analyses import stickslip as ss
-from softbot.analyses import stickslip_examples as ex
 from softbot.analyses import walking as wk
 from softbot.laws.friction import DirectionalFriction
-
-G = 9.80665
+from softbot.units import G
 
 
 def _fr(sf, sb, kf, kb, n):

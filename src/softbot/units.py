@@ -16,6 +16,9 @@ from typing import TYPE_CHECKING, Any
 
 from softbot.errors import InputError
 
+# Standard gravity (3rd CGPM, 1901), m/s²: the one definition; a load given as a mass weighs m·G.
+G = 9.80665
+
 if TYPE_CHECKING:
     import numpy as np
     import pint

@@ -40,8 +40,7 @@ from softbot.analyses import walking as wk
 from softbot.analyses.modal_reduction import ReducedFrame, reduce
 from softbot.laws.friction import DirectionalFriction
 from softbot.models.walker import WalkingRobot
-
-G = 9.80665
+from softbot.units import G
 
 
 @dataclass(frozen=True)

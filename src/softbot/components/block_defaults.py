@@ -4,7 +4,8 @@ them; its docstring gives the reasoning behind each value)."""
 
 from __future__ import annotations
 
-G = 9.80665  # m/s², standard gravity
+from softbot.units import G  # noqa: F401  (block modules and the CLI read it from here)
+
 
 def _material_defaults() -> dict[str, float]:
     """E_NiTi, eps_r and E_breakdown from the materials data files (each entry cites its source)."""

@@ -21,8 +21,7 @@ import numpy as np
 from softbot.analyses.stickslip import ContactSystem
 from softbot.laws.friction import DirectionalFriction
 from softbot.pytree import pytree_dataclass
-
-G = 9.80665
+from softbot.units import G
 
 
 @pytree_dataclass
