@@ -184,11 +184,10 @@ def deformation_stiffness(K_local: np.ndarray) -> np.ndarray:
     return np.asarray(K_local)[:, idx[:, None], idx[None, :]]
 
 
-def shear_phi(
-    E: np.ndarray, G: np.ndarray, A: np.ndarray, I: np.ndarray, L: np.ndarray, kappa: np.ndarray
-) -> np.ndarray:
-    """Φ = 12 EI / (κ G A L²), the Timoshenko shear-flexibility parameter of each element."""
-    return 12.0 * E * I / (kappa * G * A * L**2)
+def shear_phi(EI_over_kGA: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """Φ = 12 EI / (κ G A L²), the Timoshenko shear-flexibility parameter of each element, from the
+    section's EI/(κGA) (a length², known before the mesh) and the element length."""
+    return 12.0 * EI_over_kGA / L**2
 
 
 def rectangle_shear_coefficient(nu: float | np.ndarray) -> float | np.ndarray:

@@ -448,7 +448,7 @@ class FrameBuilder:
             Ls = np.linalg.norm(d, axis=1)
             c, s = d[:, 0] / Ls, d[:, 1] / Ls
             EA, EI, rhoA, rhoI, eta = el["EA"], el["EI"], el["rhoA"], el["rhoI"], el["eta"]
-            phi = np.where(el["timoshenko"], 12.0 * el["EI_over_kGA"] / np.where(Ls > 0, Ls, 1.0) ** 2, 0.0)
+            phi = np.where(el["timoshenko"], beam_el.shear_phi(el["EI_over_kGA"], np.where(Ls > 0, Ls, 1.0)), 0.0)
             # identical elements (a uniform mesh) are computed and rotated once
             key = np.column_stack([Ls, EA, EI, phi, rhoA, rhoI, c, s, rigid_mask.astype(float)])
             uniq, inverse = beam_el.unique_rows(key)
