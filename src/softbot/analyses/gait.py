@@ -30,7 +30,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
@@ -40,11 +40,26 @@ from softbot.analyses import walking as wk
 from softbot.analyses.modal_reduction import ReducedFrame, reduce
 from softbot.laws.friction import DirectionalFriction
 from softbot.models.walker import WalkingRobot
+from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.units import G
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+
+@dataclass(frozen=True)
+class GaitFlag(Flag):
+    """A ``Flag`` that also reads as the mapping the gait's flags were (``f["name"]``), for the readers
+    not yet moved to ``f.name`` (studies/walking.py, tests/test_crawler_walk.py): until the merge."""
+
+    def __getitem__(self, key: str) -> Any:
+        return self.as_dict()[key]
 
 
 @dataclass(frozen=True)
 class Gait:
+    """The steady walk at one drive (a ``softbot.results.Result``; ``converged`` is ``steady``)."""
+
     frequency_hz: float
     amplitude: float
     amplitude_unit: str
@@ -65,12 +80,13 @@ class Gait:
     contact_residual: float
     steps_per_cycle: int
     n_modes: int
-    flags: tuple[dict[str, Any], ...] = ()
+    flags: tuple[GaitFlag, ...] = ()
     trajectories: dict[str, Any] | None = field(default=None, repr=False)
     method: str = "softbot.analyses.walking (Moreau-Jean, modal reduction of the free frame)"
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_json(self) -> dict[str, Any]:
         d: dict[str, Any] = {
+            **header(self),
             "frequency_hz": self.frequency_hz,
             "amplitude": self.amplitude,
             "amplitude_unit": self.amplitude_unit,
@@ -92,13 +108,120 @@ class Gait:
             "contact_residual_m_s": self.contact_residual,
             "steps_per_cycle": self.steps_per_cycle,
             "n_modes": self.n_modes,
-            "flags": list(self.flags),
-            "method": self.method,
         }
         if self.trajectories is not None:
             d["trajectories"] = {k: np.asarray(v).tolist() for k, v in self.trajectories.items()
                                  if k in ("t", "body_x", "body_y", "foot_x", "foot_y", "in_contact")}
-        return d
+        return json_ready(d)
+
+    as_dict = to_json  # the name the CLI and the studies used before the one protocol
+
+    @property
+    def converged(self) -> bool:
+        return self.steady
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        def scalar(v: float, units: str) -> tuple[tuple[()], float, dict[str, str]]:
+            return (), float(v), {"units": units}
+
+        per_foot = {"step": (self.step_mean, "m"), "step_positive": (self.step_positive, "m"),
+                    "step_negative": (self.step_negative, "m"), "flight_fraction": (self.flight_fraction, ""),
+                    "slip_fraction": (self.slip_fraction, "")}
+        data: dict[str, Any] = {k: ("foot", np.asarray(v), {"units": u}) for k, (v, u) in per_foot.items()}
+        data.update(
+            frequency=scalar(self.frequency_hz, "Hz"), speed=scalar(self.speed, "m/s"),
+            speed_spread=scalar(self.speed_spread, "m/s"), body_flight_fraction=scalar(self.body_flight_fraction, ""),
+            longest_body_flight=scalar(self.longest_body_flight, ""),  # in drive periods
+            flight_height=scalar(self.flight_height, "m"),
+            energy_residual=scalar(self.energy_residual, ""), contact_residual=scalar(self.contact_residual, "m/s"),
+        )
+        attrs = {**dataset_attrs(self), "amplitude": self.amplitude, "amplitude_unit": self.amplitude_unit,
+                 "regime": self.regime, "jumping": int(self.jumping), "steady": int(self.steady),
+                 "steps_per_cycle": self.steps_per_cycle, "n_modes": self.n_modes}
+        return xr.Dataset(data, attrs=attrs)
+
+
+
+
+@dataclass(frozen=True)
+class SpeedCurve:
+    """Gaits along a drive-frequency range at one amplitude (a ``softbot.results.Result``): the speed
+    curve and its peak; ``converged`` where every gait is steady."""
+
+    gaits: tuple[Gait, ...]
+
+    @property
+    def method(self) -> str:
+        return self.gaits[0].method
+
+    @property
+    def converged(self) -> bool:
+        return all(g.steady for g in self.gaits)
+
+    @property
+    def speeds(self) -> np.ndarray:
+        return np.array([g.speed for g in self.gaits])
+
+    @property
+    def peak(self) -> int:
+        return int(np.argmax(self.speeds))
+
+    @property
+    def peak_at_edge(self) -> bool:
+        return self.peak in (0, len(self.gaits) - 1)
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        out = [Flag("peak_at_edge", self.gaits[self.peak].frequency_hz, self.gaits[self.peak].frequency_hz,
+                    "the fastest speed sits at an end of the frequency range: no peak inside it")] \
+            if self.peak_at_edge else []
+        seen = {f.name for f in out}
+        for g in self.gaits:  # each kind of bound once, at its first frequency
+            for f in g.flags:
+                if f.name not in seen:
+                    seen.add(f.name)
+                    out.append(f)
+        return tuple(out)
+
+    def to_json(self) -> dict[str, Any]:
+        g0, k = self.gaits[0], self.peak
+        return json_ready({
+            **header(self),
+            "freq_hz": [g.frequency_hz for g in self.gaits],
+            "speed_mm_s": (1e3 * self.speeds).tolist(),
+            "step_um": [float(1e6 * np.mean(g.step_mean)) for g in self.gaits],
+            "jumping": [g.jumping for g in self.gaits],
+            "steady": [g.steady for g in self.gaits],
+            "regime": [g.regime for g in self.gaits],
+            "peak": {"freq_hz": self.gaits[k].frequency_hz, "speed_mm_s": 1e3 * float(self.speeds[k]),
+                     "at_edge": self.peak_at_edge},
+            "amplitude": g0.amplitude,
+            "amplitude_unit": g0.amplitude_unit,
+        })
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        g0 = self.gaits[0]
+        return xr.Dataset(
+            {"speed": ("frequency", self.speeds, {"units": "m/s"}),
+             "step": ("frequency", [float(np.mean(g.step_mean)) for g in self.gaits], {"units": "m"}),
+             "jumping": ("frequency", [int(g.jumping) for g in self.gaits], {"units": ""}),
+             "steady": ("frequency", [int(g.steady) for g in self.gaits], {"units": ""}),
+             "regime": ("frequency", [g.regime for g in self.gaits], {"units": ""})},
+            coords={"frequency": ("frequency", [g.frequency_hz for g in self.gaits], {"units": "Hz"})},
+            attrs={**dataset_attrs(self), "amplitude": g0.amplitude, "amplitude_unit": g0.amplitude_unit},
+        )
+
+
+def measured_cycles(robot: WalkingRobot, cycles: int | None) -> int | None:
+    """How many of ``cycles`` simulated drive cycles are measured: the last third, at most the robot
+    file's ``measure_cycles`` (None: the file's own cycles and measure)."""
+    if cycles is None:
+        return None
+    return min(robot.settings.measure_cycles, max(cycles // 3, 1))
 
 
 @dataclass(frozen=True)
@@ -399,9 +522,9 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
     e_res = (de - work + losses) / work if abs(work) > 0 else 0.0
     flags = list(_flags(p, f, a, solver))
     if not steady:
-        flags.append({"name": "not_steady", "value": None, "limit": None,
-                      "reason": "the step per cycle still changes between the two halves of the measured "
-                                "cycles: run more cycles"})
+        flags.append(GaitFlag("not_steady", math.nan, math.nan,
+                              "the step per cycle still changes between the two halves of the measured "
+                              "cycles: run more cycles"))
     traj = None
     if trajectories:
         t = float(s1.t) + np.arange(len(q_all)) * T / SAVES
@@ -423,30 +546,30 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
     )
 
 
-def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[dict[str, Any]]:
+def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[GaitFlag]:
     out = []
     patch = p.robot.patch
     if patch is not None:
         field_ = abs(a) / patch["thickness"]
         if field_ > patch["coercive_field"]:
-            out.append({
-                "name": "above_coercive_field", "value": field_, "limit": patch["coercive_field"],
-                "reason": f"drive field {field_ / 1e6:.3g} kV/mm exceeds the coercive field of {patch['material']} "
-                          f"({patch['coercive_field'] / 1e6:.3g} kV/mm): the reversed half-wave depolarises the patch; "
-                          "the linear piezo law does not hold",
-            })
+            out.append(GaitFlag(
+                "above_coercive_field", field_, patch["coercive_field"],
+                f"drive field {field_ / 1e6:.3g} kV/mm exceeds the coercive field of {patch['material']} "
+                f"({patch['coercive_field'] / 1e6:.3g} kV/mm): the reversed half-wave depolarises the patch; "
+                "the linear piezo law does not hold",
+            ))
     if not p.hold_ok:
-        out.append({"name": "stance_slips", "value": None, "limit": None,
-                    "reason": "under its own weight a foot needs more than its static friction to hold: the stance "
-                              "starts where it has slipped to its friction limit (it creeps under any vibration)"})
+        out.append(GaitFlag("stance_slips", math.nan, math.nan,
+                            "under its own weight a foot needs more than its static friction to hold: the stance "
+                            "starts where it has slipped to its friction limit (it creeps under any vibration)"))
     if p.robot.settings.contact == "compliant":
         G_nn = 1.0 / np.einsum("ij,ij->i", p.Wn, p.Wn)
         w_c = np.sqrt(p.robot.contact_stiffness / G_nn)
         h = 1.0 / f / solver.steps_per_cycle
         if np.max(w_c) * h > 0.5:
-            out.append({"name": "contact_unresolved", "value": float(np.max(w_c) * h), "limit": 0.5,
-                        "reason": "the compliant contact's period is not resolved by the time step: "
-                                  "raise steps_per_cycle"})
+            out.append(GaitFlag("contact_unresolved", float(np.max(w_c) * h), 0.5,
+                                "the compliant contact's period is not resolved by the time step: "
+                                "raise steps_per_cycle"))
     return out
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
@@ -34,21 +35,65 @@ import scipy.sparse.linalg as spla
 from softbot.analyses.modes import MechanismError, modes
 from softbot.errors import InputError
 from softbot.models.frame import FrameModel
+from softbot.results import Flag, dataset_attrs, header, json_ready
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+
+# Displacement DOFs are (x, y, rotation) per node: their SI units, for the datasets.
+DOF_UNITS = "m, m, rad per node"
 
 
 @dataclass(frozen=True)
 class Static:
+    """K u = f (a ``softbot.results.Result``)."""
+
     u: np.ndarray  # all DOFs
     method: str
     residual: float
+    flags: tuple[Flag, ...] = ()
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.residual <= 1e-6)  # ``static`` refuses a worse solve
+
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), "u": json_ready(self.u), "residual": self.residual}
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        return xr.Dataset({"u": ("dof", np.asarray(self.u), {"units": DOF_UNITS}),
+                           "residual": ((), self.residual, {"units": ""})}, attrs=dataset_attrs(self))
 
 
 @dataclass(frozen=True)
 class FrequencyResponse:
+    """Complex steady amplitudes at each frequency (a ``softbot.results.Result``)."""
+
     freq_hz: np.ndarray  # (n_f,)
     u: np.ndarray  # (n_f, n_dof) complex amplitudes over all DOFs
     method: str
     n_basis: int | None = None
+    flags: tuple[Flag, ...] = ()
+    converged: bool = True  # a linear solve per frequency (no iteration)
+
+    def to_json(self) -> dict[str, Any]:
+        u = np.asarray(self.u)
+        return {**header(self), "freq_hz": json_ready(self.freq_hz), "u_real": json_ready(u.real),
+                "u_imag": json_ready(u.imag), "n_basis": self.n_basis}
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        u = np.asarray(self.u)
+        return xr.Dataset(
+            {"u_real": (("frequency", "dof"), u.real, {"units": DOF_UNITS}),
+             "u_imag": (("frequency", "dof"), u.imag, {"units": DOF_UNITS})},
+            coords={"frequency": ("frequency", np.asarray(self.freq_hz), {"units": "Hz"})},
+            attrs=dataset_attrs(self),
+        )
 
 
 def static(model: FrameModel, f: np.ndarray) -> Static:
@@ -201,6 +246,8 @@ def square_wave_peak_to_peak(
 # ---------------------------------------------------------------------------------------- locomotion
 @dataclass(frozen=True)
 class Locomotion:
+    """Speed v = δx·f over a frequency sweep (a ``softbot.results.Result``)."""
+
     freq_hz: np.ndarray
     displacement_m: np.ndarray  # δx per cycle (peak-to-peak of the measured DOF)
     speed_m_s: np.ndarray  # v = δx f
@@ -210,6 +257,38 @@ class Locomotion:
     drive: str
     method: str
     peak_at_edge: bool  # the maximum sits at an end of the swept range: not a true peak
+    converged: bool = True  # linear solves (no iteration)
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        if not self.peak_at_edge:
+            return ()
+        edge = float(self.freq_hz[0] if self.peak_freq_hz == self.freq_hz[0] else self.freq_hz[-1])
+        return (Flag("peak_at_edge", self.peak_freq_hz, edge,
+                     "the fastest speed sits at an end of the swept range: no peak inside it; widen --freq"),)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            **header(self),
+            "freq_hz": json_ready(self.freq_hz),
+            "displacement_m": json_ready(self.displacement_m),
+            "speed_m_s": json_ready(self.speed_m_s),
+            "peak": {"freq_hz": self.peak_freq_hz, "speed_m_s": self.peak_speed_m_s, "at_edge": self.peak_at_edge},
+            "drive": self.drive,
+            "drive_force_n": self.force_n,
+        }
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        attrs = {**dataset_attrs(self), "drive": self.drive, "drive_force_n": self.force_n,
+                 "peak_freq_hz": self.peak_freq_hz, "peak_speed_m_s": self.peak_speed_m_s}
+        return xr.Dataset(
+            {"displacement": ("frequency", np.asarray(self.displacement_m), {"units": "m"}),
+             "speed": ("frequency", np.asarray(self.speed_m_s), {"units": "m/s"})},
+            coords={"frequency": ("frequency", np.asarray(self.freq_hz), {"units": "Hz"})},
+            attrs=attrs,
+        )
 
 
 def locomotion(

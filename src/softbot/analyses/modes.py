@@ -35,6 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
@@ -43,6 +44,10 @@ import scipy.sparse.linalg as spla
 
 from softbot.errors import InputError
 from softbot.models.frame import FrameModel, StiffnessFactors
+from softbot.results import Flag, dataset_attrs, header, json_ready
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 SPARSE_ABOVE = 240  # independent DOFs above which ARPACK (shift-invert) beats dense LAPACK here
 FACTORED_ABOVE = 3000  # independent DOFs above which the sparse path solves with Bᵀ D B, not K
@@ -57,6 +62,8 @@ class MechanismError(InputError):
 
 @dataclass(frozen=True)
 class Modes:
+    """The lowest modes (a ``softbot.results.Result``)."""
+
     frequencies_hz: np.ndarray
     omega: np.ndarray
     shapes: np.ndarray
@@ -66,16 +73,58 @@ class Modes:
     method: str
     converged: bool
     residual: float
+    flags: tuple[Flag, ...] = ()
 
-    def as_dict(self) -> dict[str, object]:
+    def to_json(self) -> dict[str, object]:
         return {
+            **header(self),
             "frequencies_hz": self.frequencies_hz.tolist(),
             "symmetry": list(self.symmetry),
-            "symmetry_score": self.symmetry_score.tolist(),
-            "method": self.method,
-            "converged": self.converged,
+            "symmetry_score": json_ready(self.symmetry_score),
             "residual": self.residual,
         }
+
+    as_dict = to_json  # the name the CLI and the studies used before the one protocol
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        n = len(self.frequencies_hz)
+        return xr.Dataset(
+            {
+                "frequency": ("mode", np.asarray(self.frequencies_hz), {"units": "Hz"}),
+                "omega": ("mode", np.asarray(self.omega), {"units": "rad/s"}),
+                "symmetry": ("mode", np.array([s or "" for s in self.symmetry], dtype=str), {"units": ""}),
+                "symmetry_score": ("mode", np.asarray(self.symmetry_score, dtype=float), {"units": ""}),
+                "shape": (("mode", "dof"), np.asarray(self.shapes), {"units": "", "normalised": "phi^T M phi = 1"}),
+                "residual": ((), self.residual, {"units": ""}),
+            },
+            coords={"mode": ("mode", np.arange(1, n + 1), {"units": ""})},
+            attrs=dataset_attrs(self),
+        )
+
+
+@dataclass(frozen=True)
+class RayleighEstimate:
+    """Rayleigh's quotient of a static deflection: one frequency, an upper bound of the fundamental."""
+
+    frequency_hz: float
+    load: str  # what was applied, e.g. "the drive"
+    flags: tuple[Flag, ...] = ()
+    converged: bool = True  # a closed-form quotient of one linear solve
+
+    @property
+    def method(self) -> str:
+        return f"Rayleigh quotient of the frame's static deflection under {self.load} (upper bound)"
+
+    def to_json(self) -> dict[str, object]:
+        return {**header(self), "frequencies_hz": [self.frequency_hz]}
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        return xr.Dataset({"frequency": ((), self.frequency_hz, {"units": "Hz", "bound": "upper"})},
+                          attrs=dataset_attrs(self))
 
 
 def modes(model: FrameModel, n: int = 5, method: str = "auto", tol: float = 1e-6) -> Modes:
@@ -323,3 +372,13 @@ def static_deflection_rayleigh_hz(model: FrameModel, f: np.ndarray) -> float:
     c = sla.cho_factor(model.Kr)
     q = sla.cho_solve(c, model.reduce_load(np.asarray(f, dtype=float)))
     return float(np.sqrt((q @ model.Kr @ q) / (q @ model.Mr @ q)) / (2 * np.pi))
+
+
+def static_deflection_rayleigh(model: FrameModel, drive: np.ndarray | None = None) -> RayleighEstimate:
+    """Rayleigh's quotient of the frame's static deflection under ``drive`` (its load pattern), or,
+    without one, under its own weight pattern M·e_y: an upper bound of the FEM fundamental."""
+    if drive is not None:
+        return RayleighEstimate(static_deflection_rayleigh_hz(model, drive), "the drive")
+    ey = np.zeros(model.n_dof)
+    ey[1::3] = 1.0
+    return RayleighEstimate(static_deflection_rayleigh_hz(model, -(model.M @ ey)), "its own weight")

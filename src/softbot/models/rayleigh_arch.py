@@ -46,9 +46,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from softbot.pytree import static_field
+from softbot.results import Flag, dataset_attrs, finite_or_none, header, json_ready
 
 if TYPE_CHECKING:  # the type checker sees a plain dataclass; at run time it is a pytree
     from dataclasses import dataclass as pytree_dataclass
+
+    import xarray as xr
 else:
     from softbot.pytree import pytree_dataclass
 
@@ -137,10 +140,50 @@ class RayleighResult:
     castigliano_min: float = float("nan")  # ½ YI/Γ: the least strain energy per δx² of any field with δx
     transverse: str = ""
 
+    converged: bool = True  # Gauss quadratures of closed-form fields (no iteration)
+
     @property
     def above_castigliano(self) -> bool:
         """The bound check: the EF strain energy is not below the Castigliano minimum (1e-9 slack)."""
         return bool(self.strain["EF"] >= self.castigliano_min * (1 - 1e-9))
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        if self.above_castigliano or not math.isfinite(self.castigliano_min):
+            return ()
+        return (Flag("below_castigliano", self.strain["EF"], self.castigliano_min,
+                     "the EF strain energy per dx^2 is below the Castigliano minimum 1/2 YI/Gamma (Appendix): "
+                     "the assumed field is not admissible, so this quotient is NOT an upper bound"),)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            **header(self),
+            "frequencies_hz": [self.frequency_hz],
+            "ratio_dF_dx": self.ratio,
+            "dtheta_per_dx": self.dtheta,
+            "strain_energy_per_dx2": json_ready(self.strain),
+            "kinetic_energy_per_w2dx2": json_ready(self.kinetic),
+            "transverse": self.transverse,
+            "castigliano_min_per_dx2": finite_or_none(self.castigliano_min),
+            "above_castigliano": self.above_castigliano,
+        }
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        parts = list(self.strain)
+        return xr.Dataset(
+            {
+                "frequency": ((), self.frequency_hz, {"units": "Hz"}),
+                "ratio_dF_dx": ((), self.ratio, {"units": ""}),
+                "dtheta_per_dx": ((), self.dtheta, {"units": "1/m"}),
+                "strain_energy_per_dx2": ("subsystem", [self.strain[k] for k in parts], {"units": "J/m^2"}),
+                "kinetic_energy_per_w2dx2": ("subsystem", [self.kinetic[k] for k in parts], {"units": "kg"}),
+                "castigliano_min_per_dx2": ((), self.castigliano_min, {"units": "J/m^2"}),
+            },
+            coords={"subsystem": ("subsystem", parts, {"units": ""})},
+            attrs={**dataset_attrs(self), "transverse": self.transverse},
+        )
 
 
 def _shape(p: RayleighArch, r: float, s: Any) -> tuple[Any, Any]:

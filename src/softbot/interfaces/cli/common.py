@@ -59,29 +59,25 @@ def parse_sets(items: list[str]) -> dict[str, str]:
     return out
 
 
-def jsonable(obj: Any) -> Any:
-    """Numpy/JAX arrays -> lists; non-finite floats -> None so that JSON stays valid and honest."""
-    import numpy as np
+def _json_text(obj: Any) -> str:
+    """A result (its ``to_json()``) or a dict of results and numbers as indented JSON, through
+    ``softbot.results.dumps``: arrays as lists, non-finite numbers as null, never NaN."""
+    from softbot.results import dumps
 
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
-    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
-        return jsonable(np.asarray(obj).tolist())
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, np.generic):
-        return jsonable(obj.item())
-    return obj
+    return json.dumps(json.loads(dumps(obj)), indent=2) + "\n"
 
 
-def print_json(obj: dict[str, Any]) -> None:
-    sys.stdout.write(json.dumps(jsonable(obj), indent=2) + "\n")
+def print_json(obj: Any) -> None:
+    sys.stdout.write(_json_text(obj))
 
 
-def write_json(path: str, obj: dict[str, Any]) -> None:
-    atomic_write_text(path, json.dumps(jsonable(obj), indent=2) + "\n")
+def print_result(result: Any, **extra: Any) -> None:
+    """``--json``: the result's ``to_json()`` (method, converged, flags first), with ``extra`` keys."""
+    print_json({**result.to_json(), **extra})
+
+
+def write_json(path: str, obj: Any) -> None:
+    atomic_write_text(path, _json_text(obj))
 
 
 def print_table(headers: list[str], rows: list[list[Any]], title: str | None = None) -> None:

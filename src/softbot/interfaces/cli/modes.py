@@ -17,7 +17,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     parse_sets,
-    print_json,
+    print_result,
     print_table,
 )
 from softbot.robots import kind_module, load_robot_file, with_values
@@ -50,50 +50,24 @@ def run(args: argparse.Namespace) -> int:
     if args.n < 1:
         raise InputError("--n", "must be at least 1")
     robot = load_frame_robot(args.robot, args.set)
+    if args.method == "rayleigh" and args.plot:
+        raise InputError("--plot", "mode-shape plots need --method fem")
     if args.method == "rayleigh" and robot.rayleigh_spec is None:
-        # no bespoke reduced model: Rayleigh's classical quotient of the frame's static deflection
-        # under the drive (or, without one, under its own weight pattern M·e_y) — an upper bound
-        import numpy as np
+        # no bespoke reduced model: Rayleigh's classical quotient of the static deflection
+        from softbot.analyses.modes import static_deflection_rayleigh
 
-        from softbot.analyses.modes import static_deflection_rayleigh_hz
-
-        if robot.drive is not None:
-            load, what = robot.drive_pattern(), "the drive"
-        else:
-            ey = np.zeros(robot.model.n_dof)
-            ey[1::3] = 1.0
-            load, what = -(robot.model.M @ ey), "its own weight"
-        f = static_deflection_rayleigh_hz(robot.model, load)
-        out0 = {
-            "frequencies_hz": [f],
-            "method": f"Rayleigh quotient of the frame's static deflection under {what} (upper bound)",
-            "converged": True,
-        }
-        if args.plot:
-            raise InputError("--plot", "mode-shape plots need --method fem")
+        est = static_deflection_rayleigh(robot.model, robot.drive_pattern() if robot.drive is not None else None)
         if args.json:
-            print_json(out0)
+            print_result(est)
         else:
-            print(f"{out0['method']}\nf_n = {f:.4g} Hz")
+            print(f"{est.method}\nf_n = {est.frequency_hz:.4g} Hz")
         return 0
     if args.method == "rayleigh":
         from softbot.models.rayleigh_arch import rayleigh
 
         r = rayleigh(robot.rayleigh_model())
-        out = {
-            "frequencies_hz": [r.frequency_hz],
-            "method": r.method,
-            "ratio_dF_dx": r.ratio,
-            "dtheta_per_dx": r.dtheta,
-            "strain_energy_per_dx2": r.strain,
-            "kinetic_energy_per_w2dx2": r.kinetic,
-            "transverse": r.transverse,
-            "castigliano_min_per_dx2": r.castigliano_min,
-            "above_castigliano": r.above_castigliano,
-            "converged": True,
-        }
         if args.json:
-            print_json(out)
+            print_result(r)
         else:
             print(
                 f"{r.method}\nf_n = {r.frequency_hz:.4g} Hz   "
@@ -108,15 +82,12 @@ def run(args: argparse.Namespace) -> int:
                 ["sub-system", "U / dx^2 (J/m^2)", "K* / dx^2 (kg)"],
                 [[k, r.strain[k], r.kinetic[k]] for k in r.strain],
             )
-        if args.plot:
-            raise InputError("--plot", "mode-shape plots need --method fem")
         return 0
     from softbot.analyses.modes import modes
 
     res = modes(robot.model, n=args.n)
-    out = res.as_dict()
     if args.json:
-        print_json(out)
+        print_result(res)
     else:
         print(f"{res.method}; converged: {res.converged} (residual {res.residual:.1e})")
         print_table(

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from softbot.interfaces.cli.common import add_output_options, add_set_option, check_png_path, print_json
+from softbot.interfaces.cli.common import add_output_options, add_set_option, check_png_path, print_result
 from softbot.interfaces.cli.modes import load_frame_robot
 
 
@@ -37,16 +37,6 @@ def run(args: argparse.Namespace) -> int:
     freq = robot.frequencies(args.freq)
     loc = response(robot, freq, waveform=args.drive, method=args.method)
     contrib = modal_contributions(robot, n=4)
-    out = {
-        "freq_hz": loc.freq_hz,
-        "displacement_m": loc.displacement_m,
-        "speed_m_s": loc.speed_m_s,
-        "peak": {"freq_hz": loc.peak_freq_hz, "speed_m_s": loc.peak_speed_m_s, "at_edge": loc.peak_at_edge},
-        "method": loc.method,
-        "drive": loc.drive,
-        "drive_force_n": loc.force_n,
-        "modes": contrib,
-    }
     if args.csv:
         from softbot.interfaces.files import atomic_write_text
 
@@ -56,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         ]
         atomic_write_text(args.csv, "\n".join(lines) + "\n")
     if args.json:
-        print_json(out)
+        print_result(loc, modes=contrib)
     else:
         edge = "  (at the edge of the range: no peak inside it)" if loc.peak_at_edge else ""
         print(f"{loc.method}; drive {loc.drive}, amplitude {loc.force_n:.4g} N for the static stroke")

@@ -14,6 +14,7 @@ from softbot.interfaces.cli.common import (
     check_png_path,
     parse_sets,
     print_json,
+    print_result,
     print_table,
 )
 from softbot.robots import load_robot_file, with_values
@@ -83,9 +84,7 @@ def run(args: argparse.Namespace) -> int:
     amp = robot.amplitude if amp is None else amp
     p = gait.prepare(robot)
     cycles = args.cycles
-    measure = None
-    if cycles is not None:
-        measure = min(robot.settings.measure_cycles, max(cycles // 3, 1))
+    measure = gait.measured_cycles(robot, cycles)
     f_list = np.array([robot.frequency]) if freqs is None else freqs
     want = args.trajectories or bool(args.plot) or bool(args.animate)
     gaits = gait.walk_batch(p, f_list, np.full(len(f_list), amp), steps_per_cycle=args.steps, cycles=cycles,
@@ -93,9 +92,9 @@ def run(args: argparse.Namespace) -> int:
     name = str(doc.get("name", args.robot))
     freqs_hz = gait.natural_frequencies_hz(p)
     if len(gaits) > 1:
-        return _curve(args, name, gaits)
+        return _curve(args, name, gait.SpeedCurve(tuple(gaits)))
     g = gaits[0]
-    out = g.as_dict()
+    out = g.to_json()
     out["robot"] = name
     out["mass_g"] = robot.model.total_mass * 1e3
     out["free_modes_hz"] = [float(f) for f in freqs_hz]
@@ -133,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     ]
     print_table(["quantity", "value"], rows, title=f"walk: {name}")
     for f in g.flags:
-        print(f"flag {f['name']}: {f['reason']}")
+        print(f"flag {f.name}: {f.reason}")
     if args.animate:
         anim = out["animation"]
         print(f"wrote {args.animate} ({anim['frames']} frames, deformation x{anim['magnify']:g})")
@@ -141,33 +140,20 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _curve(args: argparse.Namespace, name: str, gaits: list[Any]) -> int:
+def _curve(args: argparse.Namespace, name: str, curve: Any) -> int:
     import numpy as np
 
     if args.animate:
         raise InputError("--animate", "animate one frequency, not a range")
-    speeds = np.array([g.speed for g in gaits])
-    k = int(np.argmax(speeds))
-    out = {
-        "robot": name,
-        "freq_hz": [g.frequency_hz for g in gaits],
-        "speed_mm_s": (1e3 * speeds).tolist(),
-        "step_um": [float(1e6 * np.mean(g.step_mean)) for g in gaits],
-        "jumping": [g.jumping for g in gaits],
-        "steady": [g.steady for g in gaits],
-        "regime": [g.regime for g in gaits],
-        "peak": {"freq_hz": gaits[k].frequency_hz, "speed_mm_s": 1e3 * float(speeds[k]),
-                 "at_edge": k in (0, len(gaits) - 1)},
-        "amplitude": gaits[0].amplitude,
-        "amplitude_unit": gaits[0].amplitude_unit,
-    }
+    gaits = curve.gaits
     if args.plot:
         from softbot.interfaces.plots_walk import plot_speed_frequency
 
         plot_speed_frequency(args.plot, [(f"{gaits[0].amplitude:g} {gaits[0].amplitude_unit}", gaits)], name)
     if args.json:
-        print_json(out)
+        print_result(curve, robot=name)
         return 0
+    out = curve.to_json()
     rows = [[f"{g.frequency_hz:.4g}", f"{1e3 * g.speed:.4g}", f"{1e6 * float(np.mean(g.step_mean)):.3g}", g.regime,
              g.steady] for g in gaits]
     print_table(["f [Hz]", "speed [mm/s]", "step [um]", "regime", "steady"], rows, title=f"walk: {name}")
