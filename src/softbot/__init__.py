@@ -83,5 +83,68 @@ else:
 from softbot.errors import InputError  # noqa: E402
 from softbot.units import parse_quantity, to_si  # noqa: E402
 
-__all__ = ["InputError", "parse_quantity", "to_si", "__version__"]
 __version__ = "0.1.0"
+
+# The public API: what a Python user imports as ``softbot.NAME`` (docs/api.md shows each in use).
+# Each name is imported from its module on first access (PEP 562), so ``import softbot`` still
+# imports neither JAX nor pint; ``from softbot.analyses.modes import modes`` works as well.
+_LAZY: dict[str, str] = {
+    # robot files (TOML documents with units)
+    "load_robot_file": "softbot.robots",
+    "with_values": "softbot.robots",
+    "load_frame_robot": "softbot.models.frame_robot:load",
+    "load_walking_robot": "softbot.studies.walking:load",
+    # models
+    "FrameBuilder": "softbot.models.frame",
+    "FrameModel": "softbot.models.frame",
+    "Section": "softbot.models.frame",
+    "make_block": "softbot.components.dea_block",
+    "BlockParams": "softbot.components.dea_block",
+    "make_chain": "softbot.models.chain",
+    "Chain": "softbot.models.chain",
+    "design": "softbot.models.designs",
+    "Gripper": "softbot.models.gripper",
+    "make_finger": "softbot.models.gripper",
+    # analyses
+    "modes": "softbot.analyses.modes",
+    "static": "softbot.analyses.harmonic",
+    "frequency_response": "softbot.analyses.harmonic",
+    "locomotion": "softbot.analyses.harmonic",
+    "walk": "softbot.analyses.gait",
+    "minimize": "softbot.analyses.equilibrium",
+    "follow": "softbot.analyses.equilibrium",
+    "Equilibrium": "softbot.analyses.equilibrium",
+    "solve_block": "softbot.analyses.bending",
+    "solve_chain": "softbot.analyses.bending",
+    "sweep_block": "softbot.analyses.bending",
+    "sweep_chain": "softbot.analyses.bending",
+    "grasp": "softbot.analyses.grasp",
+    # studies
+    "parse_axis": "softbot.studies.sweep",
+    "run_sweep": "softbot.studies.sweep",
+    "fit": "softbot.studies.fit",
+    "parse_target": "softbot.studies.fit",
+    "lookup_table": "softbot.studies.table",
+    # results
+    "Result": "softbot.results",
+    "Flag": "softbot.results",
+    "dumps": "softbot.results",
+}
+
+__all__ = ["InputError", "parse_quantity", "to_si", "__version__", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    module, _, attr = where.partition(":")
+    value = getattr(importlib.import_module(module), attr or name)
+    globals()[name] = value  # later accesses skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
