@@ -415,7 +415,11 @@ class FrameBuilder:
 
     # assembly
     def build(self) -> FrameModel:
-        """Assemble K, M (sparse, vectorised over elements) and the constraints; O(n) in the mesh."""
+        """Assemble K, M (sparse, vectorised over elements) and the constraints; O(n) in the mesh.
+
+        The steps: mesh the members (``_mesh``), the beam elements' matrices and deformations
+        (``_add_elements``), springs, dashpots and masses (``_add_springs``, ``_add_masses``), the fixed
+        DOFs (``_fixed_dofs``) and the mirror plane (``_apply_symmetry``), then u = T q and K = Bᵀ D B."""
         names = list(self._nodes)
         index = {n: i for i, n in enumerate(names)}
 
@@ -427,67 +431,50 @@ class FrameBuilder:
             return index[node]
 
         XY, E, el = self._mesh(names, need)
-        n_nodes = len(names)
-        n_dof = 3 * n_nodes
+        n_dof = 3 * len(names)
         rigid_mask = el["rigid"]
+        asm = _Assembly()
+        el_L, el_EA, el_R = _add_elements(asm, XY, E, el)
+        dashpots, spring_nodes = self._add_springs(asm, XY, need, n_dof)
+        self._add_masses(asm, need)
+        K, M, KL = asm.matrices(n_dof)
 
-        rows: list[np.ndarray] = []
-        cols: list[np.ndarray] = []
-        kv: list[np.ndarray] = []
-        mv: list[np.ndarray] = []
-        lv: list[np.ndarray] = []
-        b_rows: list[np.ndarray] = []  # deformation matrix B (over all DOFs) and its stiffness D
-        b_cols: list[np.ndarray] = []
-        b_vals: list[np.ndarray] = []
-        d_blocks: list[np.ndarray] = []  # (k, 3, 3) beam blocks
-        d_inv_blocks: list[np.ndarray] = []
-        d_springs: list[float] = []
-        el_L, el_EA, el_R = np.zeros(len(E)), np.zeros(len(E)), np.zeros((len(E), 6, 6))
-        if len(E):
-            d = XY[E[:, 1]] - XY[E[:, 0]]
-            Ls = np.linalg.norm(d, axis=1)
-            c, s = d[:, 0] / Ls, d[:, 1] / Ls
-            EA, EI, rhoA, rhoI, eta = el["EA"], el["EI"], el["rhoA"], el["rhoI"], el["eta"]
-            phi = np.where(el["timoshenko"], beam_el.shear_phi(el["EI_over_kGA"], np.where(Ls > 0, Ls, 1.0)), 0.0)
-            # identical elements (a uniform mesh) are computed and rotated once
-            key = np.column_stack([Ls, EA, EI, phi, rhoA, rhoI, c, s, rigid_mask.astype(float)])
-            uniq, inverse = beam_el.unique_rows(key)
-            Lu, cu, su = uniq[:, 0], uniq[:, 6], uniq[:, 7]
-            Kl, Ml = beam_el.element_matrices(Lu, uniq[:, 1], uniq[:, 2], uniq[:, 3], uniq[:, 4], uniq[:, 5])
-            Ru = beam_el.rotation(cu, su)
-            Kgu = np.einsum("eji,ejk,ekl->eil", Ru, Kl, Ru)
-            Mgu = np.einsum("eji,ejk,ekl->eil", Ru, Ml, Ru)
-            Kgu[uniq[:, 8] > 0] = 0.0  # rigid: only its mass matters; its stiffness is dropped
-            # natural deformations in global DOFs (B_local R) and their stiffness, for the beams
-            Bgu = beam_el.deformation_matrices(Lu) @ Ru
-            Du = beam_el.deformation_stiffness(Kl)
-            Du_inv = np.linalg.inv(Du) if len(Du) else Du
-            Kg, Mg = Kgu[inverse], Mgu[inverse]
-            el_L, el_EA, el_R = Ls, np.where(rigid_mask, 0.0, EA), Ru[inverse]
-            dofs = (3 * E[:, :, None] + np.arange(3)[None, None, :]).reshape(-1, 6)
-            rows.append(np.repeat(dofs, 6, axis=1).ravel())
-            cols.append(np.tile(dofs, (1, 6)).ravel())
-            kv.append(Kg.ravel())
-            mv.append(Mg.ravel())
-            lv.append((Kg * eta[:, None, None]).ravel())
-            beams = np.where(~rigid_mask)[0]
-            if beams.size:
-                brow = 3 * np.arange(beams.size)[:, None] + np.arange(3)[None, :]  # (k, 3)
-                b_rows.append(np.repeat(brow, 6, axis=1).ravel())
-                b_cols.append(np.tile(dofs[beams], (1, 3)).ravel())
-                b_vals.append(Bgu[inverse[beams]].ravel())
-                d_blocks.append(Du[inverse[beams]])
-                d_inv_blocks.append(Du_inv[inverse[beams]])
+        # ---- constraints: u = T q
+        rigid_pairs = E[rigid_mask] if len(E) else np.zeros((0, 2), dtype=int)
+        fixed, supported, touched = self._fixed_dofs(need, K, M, rigid_pairs, len(names))
+        mirror, imposed = self._apply_symmetry(XY, names, touched, fixed)
+        T = _constraints(XY, names, rigid_pairs, fixed, supported)
+        Krs = sp.csc_matrix(T.T @ K @ T)
+        Mrs = sp.csc_matrix(T.T @ M @ T)
+        Krs, Mrs = sp.csc_matrix(0.5 * (Krs + Krs.T)), sp.csc_matrix(0.5 * (Mrs + Mrs.T))
+        named = {n: index[n] for n in self._nodes}
+        return FrameModel(
+            node_names=tuple(names),
+            xy=XY,
+            named=named,
+            elements=E,
+            element_rigid=rigid_mask,
+            element_member=el["member"],
+            spring_nodes=tuple(spring_nodes),
+            K=K,
+            M=M,
+            K_loss=KL,
+            dashpots=tuple(dashpots),
+            T=T,
+            mirror=mirror,
+            symmetry_imposed=imposed,
+            Krs=Krs,
+            Mrs=Mrs,
+            element_length=el_L,
+            element_EA=el_EA,
+            element_rotation=el_R,
+            stiffness_factors=asm.stiffness_factors(T, n_dof, Krs),
+        )
 
-        def add(r: Iterable[int], cc: Iterable[int], k: Iterable[float], m: Iterable[float]) -> None:
-            rr, cc2 = np.asarray(list(r), dtype=int), np.asarray(list(cc), dtype=int)
-            rows.append(rr)
-            cols.append(cc2)
-            kv.append(np.asarray(list(k), dtype=float))
-            mv.append(np.asarray(list(m), dtype=float))
-            lv.append(np.zeros(len(rr)))
-
-        n_beam_rows = 3 * sum(len(b) for b in d_blocks)
+    def _add_springs(
+        self, asm: _Assembly, XY: np.ndarray, need: Any, n_dof: int
+    ) -> tuple[list[Dashpot], list[tuple[int, int]]]:
+        """Each spring's stiffness (and its row of B), its dashpot and its mass (lumped or consistent)."""
         dashpots: list[Dashpot] = []
         spring_nodes: list[tuple[int, int]] = []
         for spr in self._springs:
@@ -514,11 +501,8 @@ class FrameBuilder:
                     gvec = np.array([1.0])
             P = np.outer(gvec, gvec)
             rmat, cmat = np.meshgrid(idx, idx, indexing="ij")
-            add(rmat.ravel(), cmat.ravel(), (spr.k * P).ravel(), np.zeros(P.size))
-            b_rows.append(np.full(len(idx), n_beam_rows + len(d_springs)))
-            b_cols.append(np.asarray(idx, dtype=int))
-            b_vals.append(gvec)
-            d_springs.append(spr.k)
+            asm.add(rmat.ravel(), cmat.ravel(), (spr.k * P).ravel(), np.zeros(P.size))
+            asm.add_spring_deformation(idx, gvec, spr.k)
             if spr.damping is not None:
                 pat = sp.csr_matrix((P.ravel(), (rmat.ravel(), cmat.ravel())), shape=(n_dof, n_dof))
                 dashpots.append(Dashpot(pat, spr.k, spr.damping, spr.name))
@@ -526,7 +510,7 @@ class FrameBuilder:
                 ends = [ia] if ib < 0 else [ia, ib]
                 if len(ends) == 1 or spr.mass_model == "lumped":
                     for end in ends:
-                        add(
+                        asm.add(
                             [3 * end, 3 * end + 1],
                             [3 * end, 3 * end + 1],
                             [0.0, 0.0],
@@ -536,28 +520,29 @@ class FrameBuilder:
                     for comp in (0, 1):
                         ii = [3 * ia + comp, 3 * ib + comp]
                         r2, c2 = np.meshgrid(ii, ii, indexing="ij")
-                        add(
+                        asm.add(
                             r2.ravel(),
                             c2.ravel(),
                             [0.0] * 4,
                             (spr.mass / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])).ravel(),
                         )
+        return dashpots, spring_nodes
+
+    def _add_masses(self, asm: _Assembly, need: Any) -> None:
         for mnode, mval, jval in self._masses:
             im = need(mnode, f"masses.{mnode}")
-            add(
+            asm.add(
                 [3 * im, 3 * im + 1, 3 * im + 2],
                 [3 * im, 3 * im + 1, 3 * im + 2],
                 [0.0] * 3,
                 [mval, mval, jval],
             )
 
-        r_all = np.concatenate(rows) if rows else np.zeros(0, dtype=int)
-        c_all = np.concatenate(cols) if cols else np.zeros(0, dtype=int)
-        K = sp.csr_matrix((np.concatenate(kv) if kv else [], (r_all, c_all)), shape=(n_dof, n_dof))
-        M = sp.csr_matrix((np.concatenate(mv) if mv else [], (r_all, c_all)), shape=(n_dof, n_dof))
-        KL = sp.csr_matrix((np.concatenate(lv) if lv else [], (r_all, c_all)), shape=(n_dof, n_dof))
-
-        # ---- constraints: u = T q
+    def _fixed_dofs(
+        self, need: Any, K: sp.csr_matrix, M: sp.csr_matrix, rigid_pairs: np.ndarray, n_nodes: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(fixed, supported, touched) over all DOFs: the supports, plus every DOF nothing touches."""
+        n_dof = 3 * n_nodes
         fixed = np.zeros(n_dof, dtype=bool)
         for snode, sdofs in self._supports:
             isup = need(snode, f"supports.{snode}")
@@ -569,82 +554,40 @@ class FrameBuilder:
         for mat in (K, M):
             coo = mat.tocoo()
             touched[coo.row[coo.data != 0]] = True
-        rigid_pairs = E[rigid_mask] if len(E) else np.zeros((0, 2), dtype=int)
         in_rigid = np.zeros(n_nodes, dtype=bool)
         in_rigid[rigid_pairs.ravel()] = True
         supported = fixed.copy()
         fixed |= ~touched & ~np.repeat(in_rigid, 3)
-        mirror = None
-        imposed = None
-        if self._symmetry is not None:
-            x0, imposed = self._symmetry
-            scale = float(np.ptp(XY[:, 0]) + np.ptp(XY[:, 1])) or 1.0
-            on_plane = np.abs(XY[:, 0] - x0) <= 1e-9 * scale
-            used = touched.reshape(-1, 3).any(axis=1)
-            left = used & (XY[:, 0] < x0 - 1e-9 * scale)
-            right = used & (XY[:, 0] > x0 + 1e-9 * scale)
-            if imposed is not None and left.any() and right.any():
-                # a full model with the plane's condition is a frame clamped at its centre, not a half model
-                raise InputError(
-                    "symmetry.impose",
-                    f"is for half models; this frame has parts on both sides of x = {x0:.6g} m "
-                    "(model one half, or leave impose out to classify the full model's modes)",
-                )
-            if imposed == "symmetric":
-                fixed[3 * np.where(on_plane)[0]] = True
-                fixed[3 * np.where(on_plane)[0] + 2] = True
-            elif imposed == "antisymmetric":
-                fixed[3 * np.where(on_plane)[0] + 1] = True
-            else:
-                mirror = _mirror_map(XY, x0, scale, names)
+        return fixed, supported, touched
 
-        T = _constraints(XY, names, rigid_pairs, fixed, supported)
-        Krs = sp.csc_matrix(T.T @ K @ T)
-        Mrs = sp.csc_matrix(T.T @ M @ T)
-        Krs, Mrs = sp.csc_matrix(0.5 * (Krs + Krs.T)), sp.csc_matrix(0.5 * (Mrs + Mrs.T))
-        n_b = n_beam_rows + len(d_springs)
-        Bfull = sp.csr_matrix(
-            (
-                np.concatenate(b_vals) if b_vals else np.zeros(0),
-                (
-                    np.concatenate(b_rows) if b_rows else np.zeros(0, dtype=int),
-                    np.concatenate(b_cols) if b_cols else np.zeros(0, dtype=int),
-                ),
-            ),
-            shape=(n_b, n_dof),
-        )
-        k_springs = np.asarray(d_springs, dtype=float)
-        factors = StiffnessFactors(
-            B=sp.csr_matrix(Bfull @ T),
-            D=_block_diagonal(np.concatenate(d_blocks) if d_blocks else np.zeros((0, 3, 3)), k_springs),
-            D_inv=_block_diagonal(
-                np.concatenate(d_inv_blocks) if d_inv_blocks else np.zeros((0, 3, 3)), 1.0 / k_springs
-            ),
-            of=Krs,
-        )
-        named = {n: index[n] for n in self._nodes}
-        return FrameModel(
-            node_names=tuple(names),
-            xy=XY,
-            named=named,
-            elements=E,
-            element_rigid=rigid_mask,
-            element_member=el["member"],
-            spring_nodes=tuple(spring_nodes),
-            K=K,
-            M=M,
-            K_loss=KL,
-            dashpots=tuple(dashpots),
-            T=T,
-            mirror=mirror,
-            symmetry_imposed=imposed,
-            Krs=Krs,
-            Mrs=Mrs,
-            element_length=el_L,
-            element_EA=el_EA,
-            element_rotation=el_R,
-            stiffness_factors=factors,
-        )
+    def _apply_symmetry(
+        self, XY: np.ndarray, names: list[str], touched: np.ndarray, fixed: np.ndarray
+    ) -> tuple[tuple[np.ndarray, np.ndarray] | None, str | None]:
+        """The mirror plane: an imposed half-model condition (fixes DOFs on the plane, in ``fixed``) or,
+        without one, the mirror map that classifies the full model's modes. (mirror, imposed)."""
+        if self._symmetry is None:
+            return None, None
+        x0, imposed = self._symmetry
+        scale = float(np.ptp(XY[:, 0]) + np.ptp(XY[:, 1])) or 1.0
+        on_plane = np.abs(XY[:, 0] - x0) <= 1e-9 * scale
+        used = touched.reshape(-1, 3).any(axis=1)
+        left = used & (XY[:, 0] < x0 - 1e-9 * scale)
+        right = used & (XY[:, 0] > x0 + 1e-9 * scale)
+        if imposed is not None and left.any() and right.any():
+            # a full model with the plane's condition is a frame clamped at its centre, not a half model
+            raise InputError(
+                "symmetry.impose",
+                f"is for half models; this frame has parts on both sides of x = {x0:.6g} m "
+                "(model one half, or leave impose out to classify the full model's modes)",
+            )
+        if imposed == "symmetric":
+            fixed[3 * np.where(on_plane)[0]] = True
+            fixed[3 * np.where(on_plane)[0] + 2] = True
+        elif imposed == "antisymmetric":
+            fixed[3 * np.where(on_plane)[0] + 1] = True
+        else:
+            return _mirror_map(XY, x0, scale, names), imposed
+        return None, imposed
 
     def _mesh(self, names: list[str], need: Any) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
         """Generate the interior nodes of every member (appended to ``names``) and the per-element
@@ -710,6 +653,119 @@ class FrameBuilder:
         XY = np.concatenate(xy).reshape(-1, 2)
         E = np.concatenate(pairs).reshape(-1, 2) if pairs else np.zeros((0, 2), dtype=int)
         return XY, E, el
+
+
+@dataclass
+class _Assembly:
+    """The COO triplets of K, M and K_loss, and those of the deformation matrix B with its stiffness D
+    (3×3 blocks per beam element, then k per spring), as the build gathers them."""
+
+    rows: list[np.ndarray] = field(default_factory=list)
+    cols: list[np.ndarray] = field(default_factory=list)
+    kv: list[np.ndarray] = field(default_factory=list)
+    mv: list[np.ndarray] = field(default_factory=list)
+    lv: list[np.ndarray] = field(default_factory=list)
+    b_rows: list[np.ndarray] = field(default_factory=list)
+    b_cols: list[np.ndarray] = field(default_factory=list)
+    b_vals: list[np.ndarray] = field(default_factory=list)
+    d_blocks: list[np.ndarray] = field(default_factory=list)  # (k, 3, 3) beam blocks
+    d_inv_blocks: list[np.ndarray] = field(default_factory=list)
+    d_springs: list[float] = field(default_factory=list)
+
+    def add(self, r: Iterable[int], cc: Iterable[int], k: Iterable[float], m: Iterable[float]) -> None:
+        rr, cc2 = np.asarray(list(r), dtype=int), np.asarray(list(cc), dtype=int)
+        self.rows.append(rr)
+        self.cols.append(cc2)
+        self.kv.append(np.asarray(list(k), dtype=float))
+        self.mv.append(np.asarray(list(m), dtype=float))
+        self.lv.append(np.zeros(len(rr)))
+
+    @property
+    def n_beam_rows(self) -> int:
+        return 3 * sum(len(b) for b in self.d_blocks)
+
+    def add_spring_deformation(self, idx: list[int], gvec: np.ndarray, k: float) -> None:
+        """A spring's stretch gvec·u is one more row of B (after every beam's three), with stiffness k."""
+        self.b_rows.append(np.full(len(idx), self.n_beam_rows + len(self.d_springs)))
+        self.b_cols.append(np.asarray(idx, dtype=int))
+        self.b_vals.append(gvec)
+        self.d_springs.append(k)
+
+    def matrices(self, n_dof: int) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+        """K, M and K_loss over all DOFs (CSR; duplicate triplets summed)."""
+        r_all = np.concatenate(self.rows) if self.rows else np.zeros(0, dtype=int)
+        c_all = np.concatenate(self.cols) if self.cols else np.zeros(0, dtype=int)
+        return tuple(  # type: ignore[return-value]
+            sp.csr_matrix((np.concatenate(v) if v else [], (r_all, c_all)), shape=(n_dof, n_dof))
+            for v in (self.kv, self.mv, self.lv)
+        )
+
+    def stiffness_factors(self, T: sp.csr_matrix, n_dof: int, Krs: sp.csc_matrix) -> StiffnessFactors:
+        """K = Bᵀ D B on the independent DOFs (B over all DOFs times T)."""
+        n_b = self.n_beam_rows + len(self.d_springs)
+        Bfull = sp.csr_matrix(
+            (
+                np.concatenate(self.b_vals) if self.b_vals else np.zeros(0),
+                (
+                    np.concatenate(self.b_rows) if self.b_rows else np.zeros(0, dtype=int),
+                    np.concatenate(self.b_cols) if self.b_cols else np.zeros(0, dtype=int),
+                ),
+            ),
+            shape=(n_b, n_dof),
+        )
+        k_springs = np.asarray(self.d_springs, dtype=float)
+        return StiffnessFactors(
+            B=sp.csr_matrix(Bfull @ T),
+            D=_block_diagonal(np.concatenate(self.d_blocks) if self.d_blocks else np.zeros((0, 3, 3)), k_springs),
+            D_inv=_block_diagonal(
+                np.concatenate(self.d_inv_blocks) if self.d_inv_blocks else np.zeros((0, 3, 3)), 1.0 / k_springs
+            ),
+            of=Krs,
+        )
+
+
+def _add_elements(
+    asm: _Assembly, XY: np.ndarray, E: np.ndarray, el: dict[str, Any]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The beam and rigid elements' global K, M, K_loss and the beams' natural deformations (rows of B)
+    with their stiffness blocks; returns each element's (length, EA, rotation)."""
+    rigid_mask = el["rigid"]
+    if not len(E):
+        return np.zeros(0), np.zeros(0), np.zeros((0, 6, 6))
+    d = XY[E[:, 1]] - XY[E[:, 0]]
+    Ls = np.linalg.norm(d, axis=1)
+    c, s = d[:, 0] / Ls, d[:, 1] / Ls
+    EA, EI, rhoA, rhoI, eta = el["EA"], el["EI"], el["rhoA"], el["rhoI"], el["eta"]
+    phi = np.where(el["timoshenko"], beam_el.shear_phi(el["EI_over_kGA"], np.where(Ls > 0, Ls, 1.0)), 0.0)
+    # identical elements (a uniform mesh) are computed and rotated once
+    key = np.column_stack([Ls, EA, EI, phi, rhoA, rhoI, c, s, rigid_mask.astype(float)])
+    uniq, inverse = beam_el.unique_rows(key)
+    Lu, cu, su = uniq[:, 0], uniq[:, 6], uniq[:, 7]
+    Kl, Ml = beam_el.element_matrices(Lu, uniq[:, 1], uniq[:, 2], uniq[:, 3], uniq[:, 4], uniq[:, 5])
+    Ru = beam_el.rotation(cu, su)
+    Kgu = np.einsum("eji,ejk,ekl->eil", Ru, Kl, Ru)
+    Mgu = np.einsum("eji,ejk,ekl->eil", Ru, Ml, Ru)
+    Kgu[uniq[:, 8] > 0] = 0.0  # rigid: only its mass matters; its stiffness is dropped
+    # natural deformations in global DOFs (B_local R) and their stiffness, for the beams
+    Bgu = beam_el.deformation_matrices(Lu) @ Ru
+    Du = beam_el.deformation_stiffness(Kl)
+    Du_inv = np.linalg.inv(Du) if len(Du) else Du
+    Kg, Mg = Kgu[inverse], Mgu[inverse]
+    dofs = (3 * E[:, :, None] + np.arange(3)[None, None, :]).reshape(-1, 6)
+    asm.rows.append(np.repeat(dofs, 6, axis=1).ravel())
+    asm.cols.append(np.tile(dofs, (1, 6)).ravel())
+    asm.kv.append(Kg.ravel())
+    asm.mv.append(Mg.ravel())
+    asm.lv.append((Kg * eta[:, None, None]).ravel())
+    beams = np.where(~rigid_mask)[0]
+    if beams.size:
+        brow = 3 * np.arange(beams.size)[:, None] + np.arange(3)[None, :]  # (k, 3)
+        asm.b_rows.append(np.repeat(brow, 6, axis=1).ravel())
+        asm.b_cols.append(np.tile(dofs[beams], (1, 3)).ravel())
+        asm.b_vals.append(Bgu[inverse[beams]].ravel())
+        asm.d_blocks.append(Du[inverse[beams]])
+        asm.d_inv_blocks.append(Du_inv[inverse[beams]])
+    return Ls, np.where(rigid_mask, 0.0, EA), Ru[inverse]
 
 
 def _block_diagonal(blocks: np.ndarray, scalars: np.ndarray) -> sp.csr_matrix:
