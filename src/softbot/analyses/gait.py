@@ -38,6 +38,7 @@ import numpy as np
 
 from softbot.analyses import walking as wk
 from softbot.analyses.modal_reduction import ReducedFrame, reduce
+from softbot.errors import InputError
 from softbot.laws.friction import DirectionalFriction
 from softbot.models.walker import WalkingRobot
 from softbot.results import Flag, dataset_attrs, header, json_ready
@@ -409,8 +410,6 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
     """Gaits of (robot, frequency, amplitude) items under one vmap, in batches of ``BATCH`` systems
     padded to one shape (one compilation; batches that stay in cache run fastest on a CPU)."""
     if not 1 <= n_meas < n_cyc:
-        from softbot.errors import InputError
-
         raise InputError("--cycles", f"need more cycles ({n_cyc}) than measured cycles ({n_meas})")
     q0s = np.stack([p.q0 for p, _, _ in items])
     run = jax.vmap(lambda s, q0: _run(s, q0, solver, n_cyc - n_meas, n_meas, SAVES))

@@ -37,6 +37,7 @@ from typing import Any
 
 import jax.numpy as jnp
 
+from softbot.components.piezo_material import patch_constants
 from softbot.pytree import pytree_dataclass
 
 Array = Any
@@ -77,8 +78,6 @@ class BeamSection:
 
 def piezo_constants(material: str) -> dict[str, float]:
     """density, Y (1/s11_E), d31, e31, eps33_S, coercive_field of a piezo material, in SI."""
-    from softbot.components.piezo_material import patch_constants
-
     return patch_constants(material)
 
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jax import Array
 
+from softbot.errors import InputError
+from softbot.materials import get_material
 from softbot.pytree import pytree_dataclass
 
 
@@ -71,9 +73,6 @@ Hyperelastic = Ogden | NeoHookean | Gent
 
 def law_from_material(name: str) -> Hyperelastic:
     """Build the law of a data-file elastomer (``law = "ogden" | "neo_hookean" | "gent"``)."""
-    from softbot.errors import InputError
-    from softbot.materials import get_material
-
     m = get_material(name)
     law = m.entry.get("law")
     if law == "ogden":

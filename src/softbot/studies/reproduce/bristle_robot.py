@@ -28,13 +28,22 @@ frequency (softbot's reading of "no net displacement" for a model with a represe
 
 from __future__ import annotations
 
+import copy
+import math
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from softbot.analyses.harmonic import static
+from softbot.analyses.modes import modes
+from softbot.analyses.prestress import axial_forces, with_prestress
+from softbot.models import frame_robot
+from softbot.models.rayleigh_arch import castigliano_ratio, rayleigh
+from softbot.studies import bristle_walk as bw
 from softbot.studies import examples
+from softbot.studies import fit as fitting
 from softbot.studies.reproduce import Row
 
 EXAMPLE = "bristle_robot.toml"
@@ -73,13 +82,6 @@ def with_rate(doc: dict[str, Any], rate: str) -> dict[str, Any]:
 
 @lru_cache(maxsize=4)
 def computed(payload: str = "0 g") -> dict[str, Any]:
-    import math
-
-    from softbot.analyses.modes import modes
-    from softbot.models import frame_robot
-    from softbot.models.rayleigh_arch import castigliano_ratio, rayleigh
-    from softbot.studies import fit as fitting
-
     doc = load_doc(payload)
     robot = frame_robot.load(doc)
     ms = modes(robot.model, n=4)
@@ -130,10 +132,6 @@ def computed(payload: str = "0 g") -> dict[str, Any]:
 def implied() -> dict[str, Any]:
     """What each stated number would need of the one open length L_BD (softbot fit on the example with
     everything else as it is), and the stiffness at D with the plane-strain modulus in the strip."""
-    import copy
-
-    from softbot.studies import fit as fitting
-
     doc = load_doc()
     out: dict[str, Any] = {}
     for key, target in (
@@ -157,12 +155,6 @@ def implied() -> dict[str, Any]:
 def prestressed_fundamental(robot: Any) -> tuple[float, float]:
     """(T0, f1) with the DEA's pretension: the thrust T0 = EI(π/l)² that holds the flat strip in the
     sinusoid of Eq. 1, applied to the arch (its axial part only, via K + K_G) — an indicator (docs)."""
-    import math
-
-    from softbot.analyses.harmonic import static
-    from softbot.analyses.modes import modes
-    from softbot.analyses.prestress import axial_forces, with_prestress
-
     p = robot.rayleigh_model()
     T0 = p.Y * p.I * (math.pi / p.l) ** 2
     m = robot.model
@@ -173,8 +165,6 @@ def prestressed_fundamental(robot: Any) -> tuple[float, float]:
 
 def walking_rows() -> list[Row]:
     """The walking engine's rows (softbot.studies.bristle_walk.computed)."""
-    from softbot.studies import bristle_walk as bw
-
     w = bw.computed()
     on, si, rs, rv, ed = w["onoff"], w["sine"], w["resin"], w["reversed"], w["pad_edges"]
     sens = w["sensitivity"]
