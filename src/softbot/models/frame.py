@@ -449,25 +449,11 @@ class FrameBuilder:
         Krs, Mrs = sp.csc_matrix(0.5 * (Krs + Krs.T)), sp.csc_matrix(0.5 * (Mrs + Mrs.T))
         named = {n: index[n] for n in self._nodes}
         return FrameModel(
-            node_names=tuple(names),
-            xy=XY,
-            named=named,
-            elements=E,
-            element_rigid=rigid_mask,
-            element_member=el["member"],
-            spring_nodes=tuple(spring_nodes),
-            K=K,
-            M=M,
-            K_loss=KL,
-            dashpots=tuple(dashpots),
-            T=T,
-            mirror=mirror,
-            symmetry_imposed=imposed,
-            Krs=Krs,
-            Mrs=Mrs,
-            element_length=el_L,
-            element_EA=el_EA,
-            element_rotation=el_R,
+            node_names=tuple(names), xy=XY, named=named, spring_nodes=tuple(spring_nodes),
+            elements=E, element_rigid=rigid_mask, element_member=el["member"],
+            element_length=el_L, element_EA=el_EA, element_rotation=el_R,
+            K=K, M=M, K_loss=KL, dashpots=tuple(dashpots),
+            T=T, mirror=mirror, symmetry_imposed=imposed, Krs=Krs, Mrs=Mrs,
             stiffness_factors=asm.stiffness_factors(T, n_dof, Krs),
         )
 
