@@ -46,3 +46,13 @@ def test_docs_example_runs(path: Path, line: int, code: str, reason: str | None,
     shutil.copytree(ROOT / "examples", tmp_path / "examples")
     monkeypatch.chdir(tmp_path)
     exec(compile(code, f"{path.relative_to(ROOT)}:{line}", "exec"), {"__name__": "__docs_example__"})
+
+
+def test_every_public_name_is_shown_in_the_api_doc() -> None:
+    import softbot
+
+    text = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
+    missing = [n for n in softbot.__all__ if n != "__version__" and f"`{n}`" not in text]
+    assert not missing, f"docs/api.md does not list {missing}"
+    for name in softbot.__all__:
+        assert getattr(softbot, name) is not None
