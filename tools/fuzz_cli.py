@@ -294,7 +294,6 @@ def _watch_nonfinite() -> None:
     import numpy as np
 
     from softbot import results
-    from softbot.interfaces.cli import common
 
     def nonfinite(x: Any) -> bool:  # None is "none", not a number: np.asarray(None, float) would be NaN
         if x is None or isinstance(x, str | bytes | bool):
@@ -309,7 +308,7 @@ def _watch_nonfinite() -> None:
             return False
         return a.dtype.kind in "fc" and bool(a.size) and not bool(np.all(np.isfinite(a)))
 
-    for mod, name in ((common, "jsonable"), (results, "json_ready")):
+    for mod, name in ((results, "json_ready"),):
         fn = getattr(mod, name)
         if getattr(fn, "_fuzz_watch", False):
             continue
