@@ -108,7 +108,7 @@ def test_square_wave_speed_modal_equals_direct(c) -> None:
 
 
 def test_first_mode_symmetric_second_antisymmetric_and_unexcited(c) -> None:
-    from softbot.models.frame_robot import modal_contributions
+    from softbot.analyses.frame_response import modal_contributions
 
     ms = c["modes"]
     assert ms.symmetry[:2] == ("symmetric", "antisymmetric")
@@ -257,7 +257,7 @@ def test_rayleigh_normal_bounds_the_fem_from_above_on_the_same_geometry() -> Non
     from softbot.analyses.modes import modes
     from softbot.models import frame_robot
     from softbot.models.rayleigh_arch import rayleigh
-    from softbot.robots import with_values
+    from softbot.robotfile.document import with_values
 
     base = load_doc()
     for L_BD in ("5 mm", "18.12 mm", "30 mm"):

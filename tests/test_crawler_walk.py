@@ -19,8 +19,8 @@ from softbot.analyses.modal_reduction import reduce
 from softbot.components import piezo_patch as pp
 from softbot.models import crawler_statics as cst
 from softbot.models.actuators import point_load
-from softbot.models.frame_spec import builder_from_doc
-from softbot.robots import load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
+from softbot.robotfile.frame import builder_from_doc
 from softbot.studies.walking import free_document, load
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
@@ -232,7 +232,7 @@ def test_cli_walk_bad_input_one_line_exit_2(capsys, args, needle):
 
 
 def test_set_reaches_array_tables_and_friction_can_be_a_parameter(doc):
-    from softbot.robots import resolve_name, settable_names
+    from softbot.robotfile.document import resolve_name, settable_names
 
     assert "feet.1.kinetic_ratio" in settable_names(doc)
     d = with_values(doc, {"feet.1.kinetic_ratio": 0.5})

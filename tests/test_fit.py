@@ -164,7 +164,7 @@ def test_cli_fit_json_and_one_line_errors(tmp_path, capsys) -> None:
 
     path = tmp_path / "c.toml"
     path.write_text(CANTILEVER_TOML)
-    from softbot.robots import load_robot_file
+    from softbot.robotfile.document import load_robot_file
 
     y = F.evaluate(F.with_values(load_robot_file(path), {"E_beam": "1.5 GPa"}), ["f1"])
     assert main(["fit", str(path), "--free", "E_beam", "--target", f"f1={y['f1']:.6f} Hz", "--json"]) == 0

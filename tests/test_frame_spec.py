@@ -12,7 +12,7 @@ import softbot  # noqa: F401
 from softbot.analyses.modes import MechanismError, modes
 from softbot.errors import InputError
 from softbot.models.frame import FrameBuilder, Section
-from softbot.models.frame_spec import build_from_doc, builder_from_doc
+from softbot.robotfile.frame import build_from_doc, builder_from_doc
 
 DOC = {
     "kind": "frame",
@@ -77,7 +77,7 @@ def test_toml_frame_equals_python_frame() -> None:
 
 
 def test_parameters_are_settable_by_name() -> None:
-    from softbot.robots import with_values
+    from softbot.robotfile.document import with_values
 
     heavy = build_from_doc(with_values(copy.deepcopy(DOC), {"tip": "9 g"}))
     light = build_from_doc(copy.deepcopy(DOC))

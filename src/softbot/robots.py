@@ -1,101 +1,32 @@
-"""Robot files (TOML with units) and the registry of robot kinds.
+"""re-export until merge: the robot-file functions live in ``softbot.robotfile.document`` and the
+registry of kinds in ``softbot.studies.kinds``. The sweep helper's files (studies/sweep.py,
+interfaces/cli/sweep.py, tests/test_sweep.py, studies/frame_sweeps.py, benchmarks/bench_walk.py) and
+interfaces/cli/modes.py, cli/walk.py still import this module; the coordinator switches them over.
 
-A robot file names its ``kind`` at the top (``kind = "frame"``; walking robots are frame robots
-with actuators, feet and a ``[walk]`` table). Each kind
-is a module listed in ``ROBOT_KINDS`` that provides
-
-    sweep_outputs(doc: dict) -> dict[str, float | bool]
-
-returning the scalar results a sweep records for one parameter set (for example ``speed_mm_s``),
-after validating ``doc`` itself (pydantic; InputError on bad input). ``--set`` and ``sweep --over``
-change the document before it is validated, by name, so every numeric field of every robot file can
-be overridden or swept without the kind knowing about it.
+``ROBOT_KINDS`` (module names, imported on use) stays here so that a kind registered by name (the
+sweep tests' fake kind) is found; ``kind_module`` falls back to it for kinds the studies registry lacks.
 """
 
 from __future__ import annotations
 
-import copy
 import importlib
-import tomllib
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from softbot.errors import InputError
+from softbot.robotfile.document import load_robot_file, resolve_name, settable_names, with_values
+
+__all__ = ["ROBOT_KINDS", "kind_module", "load_robot_file", "resolve_name", "settable_names", "with_values"]
 
 ROBOT_KINDS: dict[str, str] = {
+    "chain": "softbot.studies.chain_outputs",
     "frame": "softbot.studies.frame_outputs",
 }
 
 
-def load_robot_file(path: str | Path) -> dict[str, Any]:
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("ROBOT", f"no such robot file {str(p)!r}")
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(str(p), f"not valid TOML ({exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(str(p), "not a UTF-8 text file") from None
-    if "kind" not in doc:
-        raise InputError(f"{p.name}: kind", f"missing; one of {', '.join(sorted(ROBOT_KINDS)) or '(none)'}")
-    doc["__file__"] = str(p)
-    return doc
-
-
 def kind_module(doc: dict[str, Any]) -> ModuleType:
+    from softbot.studies import kinds  # imported on use: the CLI's --help must not load the compute layers
+
     kind = doc.get("kind")
-    if kind not in ROBOT_KINDS:
-        raise InputError("kind", f"unknown robot kind {kind!r}; known: {', '.join(sorted(ROBOT_KINDS))}")
-    return importlib.import_module(ROBOT_KINDS[str(kind)])
-
-
-def _paths(doc: Any, prefix: str = "") -> list[tuple[str, Any]]:
-    out: list[tuple[str, Any]] = []
-    items: list[tuple[str, Any]] = []
-    if isinstance(doc, dict):
-        items = [(str(k), v) for k, v in doc.items() if not str(k).startswith("__")]
-    elif isinstance(doc, list):  # array tables ([[feet]]): entries by index, feet.0.friction
-        items = [(str(i), v) for i, v in enumerate(doc)]
-    for k, v in items:
-        path = f"{prefix}.{k}" if prefix else k
-        out.append((path, v))
-        out.extend(_paths(v, path))
-    return out
-
-
-def settable_names(doc: dict[str, Any]) -> list[str]:
-    """Dotted paths of the scalar (number or quantity-string) fields of a robot document."""
-    return [p for p, v in _paths(doc) if isinstance(v, int | float | str) and not isinstance(v, bool)]
-
-
-def resolve_name(doc: dict[str, Any], name: str) -> str:
-    """A dotted path into ``doc`` for ``name``: itself if it exists, else the unique field of that last name."""
-    scalars = settable_names(doc)
-    if name in scalars:
-        return name
-    matches = [p for p in scalars if p.rsplit(".", 1)[-1] == name]
-    if len(matches) == 1:
-        return matches[0]
-    params = [p for p in matches if p.startswith("parameters.")]
-    if len(matches) > 1 and len(params) == 1:
-        return params[0]  # the other fields of that name refer to the parameter (walk.frequency = "frequency")
-    if len(matches) > 1:
-        raise InputError(f"--set {name}", f"ambiguous; write one of {', '.join(matches)}")
-    raise InputError(f"--set {name}", f"no such field in the robot file; fields: {', '.join(scalars)}")
-
-
-def with_values(doc: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
-    """A copy of ``doc`` with fields set by (dotted or unique) name; values keep their units as strings."""
-    new = copy.deepcopy(doc)
-    for name, value in values.items():
-        path = resolve_name(new, name).split(".")
-        node: Any = new
-        for key in path[:-1]:
-            node = node[int(key)] if isinstance(node, list) else node[key]
-        if isinstance(node, list):
-            node[int(path[-1])] = value
-        else:
-            node[path[-1]] = value
-    return new
+    if kind not in kinds.KINDS and kind in ROBOT_KINDS:
+        return importlib.import_module(ROBOT_KINDS[str(kind)])
+    return kinds.kind_module(doc)

@@ -1,96 +1,18 @@
-"""Walking robots: a frame robot file (``kind = "frame"``) with actuators, feet and a drive.
+"""Walking robots in SI: a frame model with an actuator, feet and a drive (``WalkingRobot``).
 
-Besides the frame (softbot.models.frame_spec) a walking robot file has::
-
-    [[actuators]]
-    name = "patch"
-    kind = "piezo_patch"              # a bonded piezo patch on a straight member run
-    between = ["PL", "PR"]            # the patch ends (on one straight line of members)
-    material = "PZT_RONGZHI"          # softbot/data/materials/piezo.toml
-    width = "20 mm"
-    thickness = "0.2 mm"
-    adhesive_shear_modulus = "1 GPa"
-    adhesive_thickness = "20 um"
-    side = "top"                      # the patch is bonded on the member's +normal side ("bottom": -)
-    substrate = "body"                # the section it is bonded to (for the composite and the arm)
-
-    [[actuators]]
-    name = "dea"
-    kind = "force_pair"               # equal and opposite forces along a-b, amplitude in N
-    between = ["D", "D2"]
-
-    [sections.under_patch]            # a member section that carries the patch: composite
-    material = "RESIN_8200"
-    width = "20 mm"
-    thickness = "2 mm"
-    bonded_patch = "patch"
-
-    [[feet]]
-    node = "FL"
-    friction = "spikes"               # an entry of softbot/data/friction (or a [parameters] name
-                                      #   holding one: --set pads=...), or a family with
-    spike_angle = "spike_angle"       #   spike_angle selecting spikes_30deg ... spikes_60deg
-    kinetic_ratio = 1.0               # mu_kinetic / mu_static where only static values are measured
-
-    [walk]
-    actuator = "patch"
-    amplitude = "voltage"             # V for a patch, N for a force pair
-    frequency = "frequency"
-    waveform = "sine"                 # "square" (+-1), "onoff" (0/1, a DEA switched) or "dea_sine"
-                                      #   (((1 + sin)/2)^2: a DEA's force under a unipolar sine voltage)
-    elastic_modes = 8
-    contact = "impact"                # or "compliant" (with contact_stiffness)
-    restitution = 0.0
-    cycles = 40
-    measure_cycles = 10
-    steps_per_cycle = 400
-
-Models describe, analyses compute: ``load_walker(doc)`` returns a ``WalkingRobot`` of SI values (the
-frame model, the actuator's load vector per unit amplitude, the feet and their friction, the drive
-and the engine settings); ``softbot.analyses.gait`` makes it walk.
+A walking robot file is a frame robot file (``kind = "frame"``) with ``[[actuators]]``, ``[[feet]]``
+and a ``[walk]`` table, read by ``softbot.robotfile.walker``. Models describe, analyses compute:
+``softbot.analyses.gait`` makes the robot walk.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
 
-from softbot.components import piezo_patch as pp
-from softbot.errors import InputError
-from softbot.frictiondata import get_friction
-from softbot.models.actuators import ActuatorSpec, pair_vector, patch_load, patch_of
 from softbot.models.frame import FrameModel
-from softbot.models.spec_base import Q, Quantities, validate
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
-class FootSpec(_Strict):
-    node: str
-    friction: str
-    spike_angle: Q | None = None
-    kinetic_ratio: Q = 1.0
-
-
-class WalkSpec(_Strict):
-    actuator: str
-    amplitude: Q
-    frequency: Q
-    waveform: Literal["sine", "square", "onoff", "dea_sine"] = "sine"
-    elastic_modes: int = 8
-    contact: Literal["impact", "compliant"] = "impact"
-    restitution: Q = 0.0
-    contact_stiffness: Q | None = None
-    cycles: int = 40
-    measure_cycles: int = 10
-    steps_per_cycle: int = 400
-    jump_height: Q = "0.1 mm"
 
 
 @dataclass(frozen=True)
@@ -99,6 +21,17 @@ class Foot:
     friction_name: str
     mu: tuple[float, float, float, float]  # static fwd, static bwd, kinetic fwd, kinetic bwd
     source: str
+
+
+@dataclass(frozen=True)
+class WalkSettings:
+    """The walking engine's settings (counts and choices, no units)."""
+
+    elastic_modes: int
+    contact: str  # "impact" or "compliant"
+    cycles: int
+    measure_cycles: int
+    steps_per_cycle: int
 
 
 @dataclass(frozen=True)
@@ -113,7 +46,7 @@ class WalkingRobot:
     frequency: float
     waveform: str
     feet: tuple[Foot, ...]
-    settings: WalkSpec
+    settings: WalkSettings
     restitution: float
     contact_stiffness: float
     jump_height: float
@@ -128,119 +61,3 @@ class WalkingRobot:
     def ground_y(self) -> float:
         """Height of the ground: the feet's (they all stand on it at rest)."""
         return float(min(self.model.xy[i, 1] for i in self.foot_indices))
-
-
-# ------------------------------------------------------------------------------------ the robot
-def _foot(i: int, f: FootSpec, q: Quantities) -> Foot:
-    where = f"feet[{i}]"
-    ref = q.parameters.get(f.friction)  # friction = "pads" with [parameters] pads = "<entry>"
-    name = ref if isinstance(ref, str) else f.friction
-    if f.spike_angle is not None:
-        deg = math.degrees(q(f.spike_angle, "angle", f"{where}.spike_angle"))
-        name = f"{name}_{round(deg):d}deg"
-        if abs(deg - round(deg)) > 1e-6:
-            raise InputError(f"{where}.spike_angle", f"measured only at whole angles, got {deg:g} deg")
-    try:
-        pair = get_friction(name)
-    except InputError as exc:
-        if f.spike_angle is not None:
-            from softbot.frictiondata import friction_names
-
-            fam = name.rsplit("_", 1)[0]
-            k = len(fam) + 1
-            have = sorted(int(n[k:-3]) for n in friction_names()
-                          if n.startswith(f"{fam}_") and n.endswith("deg") and n[k:-3].isdigit())
-            raise InputError(f"{where}.spike_angle", f"no measured friction for {deg:g} deg; measured: "
-                             f"{', '.join(str(h) for h in have) or 'none'} deg") from None
-        raise InputError(f"{where}.friction", exc.message) from None
-    kr = q(f.kinetic_ratio, "dimensionless", f"{where}.kinetic_ratio")
-    if not 0 < kr <= 1:
-        raise InputError(f"{where}.kinetic_ratio", f"must lie in (0, 1], got {kr:g}")
-    sf, sb = pair.mu_static_forward, pair.mu_static_backward
-    if sf is None or sb is None:
-        raise InputError(f"{where}.friction", f"{name} has no static forward/backward coefficients")
-    kf = pair.mu_kinetic_forward if pair.mu_kinetic_forward is not None else kr * sf
-    kb = pair.mu_kinetic_backward if pair.mu_kinetic_backward is not None else kr * sb
-    return Foot(node=f.node, friction_name=name, mu=(sf, sb, kf, kb), source=pair.source)
-
-
-def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str = "") -> WalkingRobot:
-    """The walking robot of a validated frame document (``model`` assembled from it)."""
-    if "walk" not in doc:
-        raise InputError("walk", "this robot file has no [walk] table (actuator, amplitude, frequency)")
-    acts = [validate(ActuatorSpec, a, f"actuators[{i}]") for i, a in enumerate(doc.get("actuators", []))]
-    feet_specs = [validate(FootSpec, f, f"feet[{i}]") for i, f in enumerate(doc.get("feet", []))]
-    ws: WalkSpec = validate(WalkSpec, doc["walk"], "walk")
-    if not feet_specs:
-        raise InputError("feet", "a walking robot needs at least one [[feet]] entry")
-    for label, v, lo in (("elastic_modes", ws.elastic_modes, 0), ("cycles", ws.cycles, 2),
-                         ("measure_cycles", ws.measure_cycles, 1), ("steps_per_cycle", ws.steps_per_cycle, 20)):
-        if v < lo:
-            raise InputError(f"walk.{label}", f"must be at least {lo}, got {v}")
-    if ws.measure_cycles >= ws.cycles:
-        raise InputError("walk.measure_cycles", f"must be fewer than walk.cycles ({ws.cycles})")
-    by_name = {a.name: a for a in acts}
-    if ws.actuator not in by_name:
-        raise InputError("walk.actuator",
-                         f"no actuator named {ws.actuator!r}; actuators: {', '.join(by_name) or '(none)'}")
-    act = by_name[ws.actuator]
-    where = f"actuators.{act.name}"
-    if len(act.between) != 2:
-        raise InputError(f"{where}.between", "must name two nodes")
-    freq = q(ws.frequency, "frequency", "walk.frequency")
-    if not freq > 0:
-        raise InputError("walk.frequency", f"must be positive, got {freq:g} Hz")
-    patch_info = None
-    if act.kind == "piezo_patch":
-        amp = q(ws.amplitude, "voltage", "walk.amplitude")
-        unit = "V"
-        sub_name = act.substrate
-        sections = doc.get("sections", {})
-        if sub_name is None or sub_name not in sections:
-            raise InputError(f"{where}.substrate",
-                             f"name the section the patch is bonded to; sections: {', '.join(sections)}")
-        from softbot.models.frame_spec import SectionSpec, section_from_spec
-
-        sspec: SectionSpec = validate(SectionSpec, sections[sub_name], f"sections.{sub_name}")
-        base = section_from_spec(sub_name, sspec, q)
-        width = q(sspec.width, "length", f"sections.{sub_name}.width")
-        thickness = q(sspec.thickness, "length", f"sections.{sub_name}.thickness")
-        patch = patch_of(act, q, where)
-        vec = patch_load(model, act.between[0], act.between[1], patch, base, width, thickness, act.side,
-                         2 * math.pi * freq, where)
-        c = pp.piezo_constants(str(act.material))
-        patch_info = {"thickness": float(patch.thickness), "coercive_field": c["coercive_field"],
-                      "material": act.material, "d31": c["d31"], "Y": c["Y"]}
-    else:
-        amp = q(ws.amplitude, "force", "walk.amplitude")
-        unit = "N"
-        vec = pair_vector(model, act.between, f"{where}.between")
-    feet = tuple(_foot(i, f, q) for i, f in enumerate(feet_specs))
-    for i, f in enumerate(feet):
-        try:
-            model.node_index(f.node)
-        except InputError:
-            raise InputError(f"feet[{i}].node", f"no node named {f.node!r}") from None
-    ys = [float(model.xy[model.node_index(f.node), 1]) for f in feet]
-    low = min(ys)
-    scale = float(np.ptp(model.xy[:, 0]) + np.ptp(model.xy[:, 1])) or 1.0
-    for f, y in zip(feet, ys, strict=True):
-        if y - low > 1e-9 * scale:
-            raise InputError("feet", f"every foot must touch the ground: {f.node} is "
-                                     f"{1e3 * (y - low):.3g} mm above the lowest foot")
-    e = q(ws.restitution, "dimensionless", "walk.restitution")
-    if not 0 <= e <= 1:
-        raise InputError("walk.restitution", f"must lie in [0, 1], got {e:g}")
-    kc = 0.0
-    if ws.contact == "compliant":
-        kc = q(ws.contact_stiffness, "stiffness", "walk.contact_stiffness")
-        if not kc > 0:
-            raise InputError("walk.contact_stiffness", "must be positive")
-    jh = q(ws.jump_height, "length", "walk.jump_height")
-    if not jh > 0:
-        raise InputError("walk.jump_height", "must be positive")
-    return WalkingRobot(
-        name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit=unit, frequency=freq,
-        waveform=ws.waveform, feet=feet, settings=ws, restitution=e, contact_stiffness=kc, jump_height=jh,
-        patch=patch_info,
-    )

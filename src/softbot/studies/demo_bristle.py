@@ -14,9 +14,9 @@ from softbot.studies.demo import Section
 
 
 def run(out_dir: str | Path) -> Section:
+    from softbot.analyses.frame_response import modal_contributions
     from softbot.frictiondata import friction_names, get_friction
     from softbot.interfaces.plots_frame import plot_modes, plot_response
-    from softbot.models.frame_robot import modal_contributions
     from softbot.studies import frame_sweeps
     from softbot.studies.reproduce.bristle_robot import PAPER_K_D, computed, load_doc, paper_modal_mass_per_half
     from softbot.studies.reproduce.bristle_robot import run as rows

@@ -20,7 +20,7 @@ def example_path(name: str) -> Path:
 
 def load_example(name: str, **values: Any) -> dict[str, Any]:
     """The example robot document, with fields set by (dotted or unique) name."""
-    from softbot.robots import load_robot_file, with_values
+    from softbot.robotfile.document import load_robot_file, with_values
 
     path = example_path(name)
     if not path.is_file():

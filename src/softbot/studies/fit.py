@@ -50,7 +50,9 @@ from typing import Any
 import numpy as np
 
 from softbot.errors import InputError
-from softbot.robots import kind_module, resolve_name, with_values
+from softbot.robotfile.document import resolve_name, with_values
+from softbot.robotfile.frame_robot import load as load_frame_robot
+from softbot.studies.kinds import kind_module
 from softbot.units import Q_, parse_quantity
 
 RANK_RTOL = 1e-5  # below this fraction of the largest: at the noise of the static solves (~1e-6)
@@ -127,9 +129,7 @@ def _frame_robot(doc: dict[str, Any]) -> Any:
     if doc.get("kind") != "frame":
         kind_module(doc)
         raise InputError("kind", f'fit needs a frame robot (kind = "frame"), got {doc.get("kind")!r}')
-    from softbot.models import frame_robot
-
-    return frame_robot.load(doc)
+    return load_frame_robot(doc)
 
 
 def _n_modes(names: Sequence[str]) -> int:
@@ -151,10 +151,9 @@ def _static_parts(robot: Any) -> tuple[np.ndarray, np.ndarray, float]:
     g = m.reduce_load(np.asarray(g_full, dtype=float))
     stroke = robot.static_stroke()
     if stroke is None:
-        F = robot.q(robot.drive.force, "force", "drive.force")
         import scipy.linalg as sla
 
-        stroke = abs(float(g @ sla.solve(m.Kr, F * p, assume_a="pos")))
+        stroke = abs(float(g @ sla.solve(m.Kr, robot.drive.force * p, assume_a="pos")))
     return p, g, float(stroke)
 
 
@@ -200,9 +199,9 @@ def evaluate(doc: dict[str, Any], names: Sequence[str]) -> dict[str, float]:
             if f"f_rayleigh_{tr}" in names:
                 out[f"f_rayleigh_{tr}"] = rayleigh(robot.rayleigh_model(transverse=tr)).frequency_hz
     if "response" in groups:
-        from softbot.models.frame_robot import response
+        from softbot.analyses.frame_response import response
 
-        loc = response(robot, robot.frequencies())
+        loc = response(robot, robot.freq)
         out.update(zip(("peak_freq", "peak_speed"), _vertex(loc.freq_hz, loc.speed_m_s), strict=True))
     return {n: out[n] for n in names}
 

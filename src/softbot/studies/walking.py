@@ -14,32 +14,10 @@ import numpy as np
 
 from softbot.analyses import gait
 from softbot.errors import InputError
-from softbot.models.frame_spec import builder_from_doc
-from softbot.models.walker import WalkingRobot, load_walker
+from softbot.robotfile.walker import free_document as free_document  # callers import it from here
+from softbot.robotfile.walker import load_walking_robot
 
-
-def free_document(doc: dict[str, Any]) -> dict[str, Any]:
-    """The document of the free robot: a walking robot stands on its feet only, so the file's
-    ``[[supports]]`` and an imposed symmetry (the boundary conditions of its static and modal
-    analyses, e.g. the paper's half model) are dropped; the mirror plane stays for classification."""
-    free = {k: v for k, v in doc.items() if k != "supports"}
-    if isinstance(doc.get("symmetry"), dict):
-        free["symmetry"] = {k: v for k, v in doc["symmetry"].items() if k != "impose"}
-    return free
-
-
-def load(doc: dict[str, Any]) -> WalkingRobot:
-    """Validate a walking robot document and assemble its free frame (InputError on bad input)."""
-    from softbot.models.frame_robot import load as load_frame
-
-    robot = load_frame(doc)  # validates the whole file as written, top-level keys included
-    free = free_document(doc)
-    if free == doc:  # nothing to drop: the frame just built is the free one
-        model, q = robot.model, robot.q
-    else:
-        fb, _, q = builder_from_doc(free)
-        model = fb.build()
-    return load_walker(free, model, q, name=str(doc.get("name", "")))
+load = load_walking_robot  # the name callers use (cli/walk.py, crawler_studies, demo_crawler, benchmarks)
 
 
 def outputs_of(g: gait.Gait) -> dict[str, float | bool]:

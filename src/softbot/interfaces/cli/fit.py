@@ -18,7 +18,7 @@ import math
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.common import add_set_option, parse_sets, print_json, print_table
-from softbot.robots import load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
 
 
 def register(sub: argparse._SubParsersAction) -> None:

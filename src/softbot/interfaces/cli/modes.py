@@ -40,7 +40,7 @@ def load_frame_robot(path: str, sets: list[str]):  # type: ignore[no-untyped-def
         raise InputError(
             "kind", f'this command needs a frame robot (kind = "frame"), got {doc.get("kind")!r}'
         )
-    from softbot.models.frame_robot import load
+    from softbot.robotfile.frame_robot import load
 
     return load(doc)
 
@@ -126,5 +126,5 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from softbot.interfaces.plots_frame import plot_modes
 
-        plot_modes(args.plot, robot.model, res, title=robot.spec.name)
+        plot_modes(args.plot, robot.model, res, title=robot.name)
     return 0

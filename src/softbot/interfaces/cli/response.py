@@ -27,14 +27,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from softbot.analyses.frame_response import modal_contributions, response
     from softbot.errors import InputError
-    from softbot.models.frame_robot import modal_contributions, response
+    from softbot.robotfile.frame_robot import frequency_range
 
     check_png_path(args.plot)
     if args.csv is not None and not args.csv.lower().endswith(".csv"):
         raise InputError("--csv", f"{args.csv!r} must end in .csv")
     robot = load_frame_robot(args.robot, args.set)
-    freq = robot.frequencies(args.freq)
+    freq = robot.frequencies() if args.freq is None else frequency_range(args.freq)
     loc = response(robot, freq, waveform=args.drive, method=args.method)
     contrib = modal_contributions(robot, n=4)
     out = {
@@ -69,5 +70,5 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from softbot.interfaces.plots_frame import plot_response
 
-        plot_response(args.plot, loc, contrib, title=robot.spec.name)
+        plot_response(args.plot, loc, contrib, title=robot.name)
     return 0

@@ -16,7 +16,7 @@ from softbot.interfaces.cli.common import (
     print_json,
     print_table,
 )
-from softbot.robots import load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
 from softbot.units import parse_quantity, parse_range
 
 

@@ -1,4 +1,7 @@
-"""The TOML form of a frame (pydantic), turned into a ``FrameBuilder``.
+"""The robot kind ``frame``: the TOML form of a frame (pydantic), turned into a ``FrameBuilder``.
+
+The drive, analysis and reduced-model tables are read by ``softbot.robotfile.frame_robot``, a
+walking robot's actuators, feet and ``[walk]`` by ``softbot.robotfile.walker``.
 
 Every quantity is a string with its unit ("20 mm", "2.5 g") or the name of an entry of
 ``[parameters]`` (so ``--set payload=9g`` changes every field that says ``m = "payload"``)::
@@ -64,17 +67,13 @@ from pydantic import BaseModel, ConfigDict, Field
 from softbot.errors import InputError
 from softbot.laws.damping import ConstantTau, DampingLaw, RateDependentTau, ViscousDashpot
 from softbot.materials import get_material
-from softbot.models.actuators import section_patch_override
 from softbot.models.frame import FrameBuilder, FrameModel, Section
-from softbot.models.spec_base import Q, Quantities, validate
+from softbot.robotfile.actuators import section_patch_override
+from softbot.robotfile.base import Q, Quantities, Strict, validate
 from softbot.units import ureg
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
-
-
-class SectionSpec(_Strict):
+class SectionSpec(Strict):
     material: str | None = None
     width: Q | None = None
     thickness: Q | None = None
@@ -88,14 +87,14 @@ class SectionSpec(_Strict):
     bonded_patch: str | None = None  # a piezo_patch actuator bonded on this section (composite)
 
 
-class CurveSpec(_Strict):
+class CurveSpec(Strict):
     shape: str
     start: str
     span: Q
     rise: Q
 
 
-class NodeSpec(_Strict):
+class NodeSpec(Strict):
     x: Q | None = None
     y: Q | None = None
     on: str | None = None
@@ -110,7 +109,7 @@ class NodeSpec(_Strict):
     mirror_of: str | None = None
 
 
-class MemberSpec(_Strict):
+class MemberSpec(Strict):
     from_: str = Field(alias="from")
     to: str
     section: str | None = None
@@ -123,7 +122,7 @@ class MemberSpec(_Strict):
     name: str = ""
 
 
-class KelvinVoigtSpec(_Strict):
+class KelvinVoigtSpec(Strict):
     tau_A: Q | None = None
     tau_B: Q | None = None
     rate: Literal["f", "omega"] = "f"
@@ -131,7 +130,7 @@ class KelvinVoigtSpec(_Strict):
     c: Q | None = None
 
 
-class SpringSpec(_Strict):
+class SpringSpec(Strict):
     between: list[str] | None = None
     node: str | None = None
     direction: Literal["x", "y", "rotation"] | None = None
@@ -142,18 +141,18 @@ class SpringSpec(_Strict):
     name: str = ""
 
 
-class MassSpec(_Strict):
+class MassSpec(Strict):
     node: str
     m: Q
     inertia: Q | None = None
 
 
-class SupportSpec(_Strict):
+class SupportSpec(Strict):
     node: str
     fix: list[Literal["x", "y", "rotation"]]
 
 
-class SymmetrySpec(_Strict):
+class SymmetrySpec(Strict):
     x: Q
     impose: Literal["symmetric", "antisymmetric"] | None = None
 
