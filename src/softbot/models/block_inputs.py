@@ -12,6 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from softbot.components.block_defaults import BLOCK_PARAMETERS, PAPER_DEFAULTS
 from softbot.errors import InputError
+from softbot.robotfile.base import input_error
 from softbot.units import parse_quantity
 
 
@@ -36,23 +37,13 @@ class _BlockValues(BaseModel):
     E_breakdown: float = Field(gt=0)
 
 
-def pydantic_to_input_error(exc: ValidationError, prefix: str = "") -> InputError:
-    err = exc.errors()[0]
-    loc = ".".join(str(x) for x in err.get("loc", ())) or "input"
-    msg = err.get("msg", "invalid")
-    got = err.get("input")
-    if isinstance(got, int | float | str):
-        msg = f"{msg} (got {got!r})"
-    return InputError(f"{prefix}{loc}", msg)
-
-
 def check_values(values: dict[str, float], where: str = "") -> dict[str, float]:
     """Validate named SI values (defaults filled in); return only what was given plus derived checks."""
     merged: dict[str, Any] = {**PAPER_DEFAULTS, **values}
     try:
         v = _BlockValues(**merged)
     except ValidationError as exc:
-        raise pydantic_to_input_error(exc, where) from None
+        raise input_error(exc, where) from None
     lam2 = v.lambda2 if v.lambda2 is not None else v.stretch_product / v.lambda1
     if lam2 <= 1:
         raise InputError(
@@ -72,13 +63,15 @@ def check_values(values: dict[str, float], where: str = "") -> dict[str, float]:
     return values
 
 
-def parse_overrides(sets: dict[str, str], allowed: dict[str, tuple[str, str]] | None = None) -> dict[str, float]:
-    """``{"t0": "50um"}`` -> ``{"t0": 5e-5}``, refusing names that are not block parameters."""
+def parse_overrides(sets: dict[str, str], allowed: dict[str, tuple[str, str]] | None = None,
+                    prefix: str = "--set ") -> dict[str, float]:
+    """``{"t0": "50um"}`` -> ``{"t0": 5e-5}``, refusing names that are not block parameters; a refusal
+    names ``prefix`` + the name (``--set t0``, or ``block.t0`` for a robot file's ``[block]`` table)."""
     allowed = BLOCK_PARAMETERS if allowed is None else allowed
     out: dict[str, float] = {}
     for name, text in sets.items():
         if name not in allowed:
-            raise InputError(f"--set {name}", f"unknown parameter; allowed: {', '.join(sorted(allowed))}")
+            raise InputError(f"{prefix}{name}", f"unknown parameter; allowed: {', '.join(sorted(allowed))}")
         dim = allowed[name][0]
-        out[name] = parse_quantity(text, dim, f"--set {name}")
+        out[name] = parse_quantity(text, dim, f"{prefix}{name}")
     return out

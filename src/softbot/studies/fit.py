@@ -1,4 +1,4 @@
-"""Fitting named parameters of a frame robot file to stated facts (``softbot fit``).
+"""Fitting named parameters of a robot file (a frame or a chain) to stated facts (``softbot fit``).
 
 Any numeric field of a robot file (a ``[parameters]`` entry such as ``L_BD`` or any dotted path, as
 ``--set`` takes them) can be freed; targets are named outputs of the robot's analyses::
@@ -13,6 +13,10 @@ Any numeric field of a robot file (a ``[parameters]`` entry such as ``L_BD`` or 
                                         (the vertex of the parabola through the grid's peak)
     walk       walk.<name>              hook: outputs of ``kind_module(doc).walk_outputs(doc)`` where a
                                         robot kind provides it (the walking engine); none needed here
+    chain      chain.<name>             a chain robot file (kind = "chain"): ``theta1``..., ``total_theta``
+                                        (rad), ``tip_x``, ``tip_y``, ``tip_z`` (m) at the end of its ramp;
+                                        a gripper: ``grasp_force`` (N), ``touch_voltage`` (V)
+                                        (``softbot.studies.chain_outputs.fit_outputs``)
 
 More outputs can be added with ``register_group``. Each target is ``name=value unit`` with an optional
 uncertainty ``± sigma unit`` (or ``+- sigma``); without one, a target is taken as exact to the
@@ -45,15 +49,19 @@ import math
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from softbot.errors import InputError
+from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.robotfile.document import resolve_name, with_values
 from softbot.robotfile.frame_robot import load as load_frame_robot
 from softbot.studies.kinds import kind_module
 from softbot.units import Q_, parse_quantity
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 RANK_RTOL = 1e-5  # below this fraction of the largest: at the noise of the static solves (~1e-6)
 RANK_ATOL = 1e-3  # ... or below this (weighted): a factor e along it moves the targets < 0.001 σ
@@ -94,10 +102,12 @@ def output_info(name: str) -> OutputInfo:
         return _FIXED_OUTPUTS[name]
     if name.startswith("walk."):
         return OutputInfo("walk", "any", "an output of the robot kind's walk_outputs (walking engine)")
+    if name.startswith("chain."):
+        return OutputInfo("chain", "any", "a chain robot's output at the end of its ramp (SI; angles in rad)")
     for prefix in _GROUPS:
         if name.startswith(prefix + "."):
             return OutputInfo(prefix, "any", "a registered output group")
-    known = ", ".join(["f1", "f2", "..."] + list(_FIXED_OUTPUTS) + ["walk.<name>"])
+    known = ", ".join(["f1", "f2", "..."] + list(_FIXED_OUTPUTS) + ["walk.<name>", "chain.<name>"])
     raise InputError("--target", f"unknown output {name!r}; known: {known}")
 
 
@@ -107,22 +117,27 @@ def register_group(prefix: str, fn: GroupFn) -> None:
     _GROUPS[prefix] = fn
 
 
-def _walk_group(doc: dict[str, Any], names: Sequence[str]) -> dict[str, float]:
-    module = kind_module(doc)
-    fn = getattr(module, "walk_outputs", None)
-    if fn is None:
-        raise InputError("--target", f"robot kind {doc.get('kind')!r} has no walk outputs (yet)")
-    out = fn(doc)
-    res = {}
-    for n in names:
-        key = n.split(".", 1)[1]
-        if key not in out:
-            raise InputError("--target", f"walk output {key!r} not among {', '.join(out)}")
-        res[n] = float(out[key])
-    return res
+def _kind_group(prefix: str, hook: str) -> GroupFn:
+    """Outputs ``prefix.<name>`` from the robot kind's ``hook(doc)`` (softbot.studies.kinds)."""
+
+    def group(doc: dict[str, Any], names: Sequence[str]) -> dict[str, float]:
+        fn = getattr(kind_module(doc), hook, None)
+        if fn is None:
+            raise InputError("--target", f"robot kind {doc.get('kind')!r} has no {prefix} outputs (yet)")
+        out = fn(doc)
+        res = {}
+        for n in names:
+            key = n.split(".", 1)[1]
+            if key not in out:
+                raise InputError("--target", f"{prefix} output {key!r} not among {', '.join(out)}")
+            res[n] = float(out[key])
+        return res
+
+    return group
 
 
-_GROUPS.setdefault("walk", _walk_group)
+_GROUPS.setdefault("walk", _kind_group("walk", "walk_outputs"))
+_GROUPS.setdefault("chain", _kind_group("chain", "fit_outputs"))
 
 
 def _frame_robot(doc: dict[str, Any]) -> Any:
@@ -338,6 +353,43 @@ class FitResult:
     message: str
     nfev: int
     outputs: dict[str, float] = field(default_factory=dict)
+    flags: tuple[Flag, ...] = ()
+
+    @property
+    def method(self) -> str:
+        return f"weighted least squares (SciPy trust-region); Jacobian: {self.jacobian}"
+
+    def to_json(self) -> dict[str, Any]:
+        """The softbot.results protocol: method, converged, flags, then ``as_dict``'s members."""
+        return json_ready({**header(self), **self.as_dict()})
+
+    def to_dataset(self) -> xr.Dataset:
+        """Fitted parameters (SI values in the fitted field's base unit) and the targets' residuals."""
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {
+                "start": ("parameter", [self.start[n] for n in self.names]),
+                "fitted": ("parameter", [self.fitted[n] for n in self.names]),
+                "stderr": ("parameter", [self.stderr[n] for n in self.names]),
+                "target": ("output", [v["target"] for v in self.residuals.values()]),
+                "sigma": ("output", [v["sigma"] for v in self.residuals.values()]),
+                "model": ("output", [v["model"] for v in self.residuals.values()]),
+                "normalised_residual": ("output", [v["normalised"] for v in self.residuals.values()]),
+            },
+            coords={"parameter": list(self.names), "output": list(self.residuals),
+                    "unit": ("parameter", [u or "" for u in self.units])},
+            attrs={**dataset_attrs(self), "message": self.message, "evaluations": self.nfev},
+        )
+        for name in ("start", "fitted", "stderr"):
+            ds[name].attrs["units"] = "see the unit coordinate (SI base units per parameter)"
+        for name in ("target", "sigma", "model"):
+            ds[name].attrs["units"] = "SI (per output)"
+        ds["normalised_residual"].attrs["units"] = ""
+        ds["parameter"].attrs["units"] = ""
+        ds["output"].attrs["units"] = ""
+        ds["unit"].attrs["units"] = ""
+        return ds
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -564,6 +616,11 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
         for t in targets
     }
     ok = success
+    flags: tuple[Flag, ...] = ()
+    if not ident["all"]:
+        flags = (Flag("not_identifiable", float(ident["rank"]), float(len(free)),
+                      f"the targets fix {ident['rank']} of {len(free)} parameter combinations: the free ones "
+                      "(identifiable.free) have no finite standard error"),)
     return FitResult(
         names=list(free), paths=[pp.path for pp in params], units=[pp.unit for pp in params],
         start={nm: float(v) for nm, v in zip(free, p0, strict=True)},
@@ -571,5 +628,5 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
         stderr=stderr, residuals=residuals, identifiable=ident,
         jacobian=("implicit (eigenvalue / adjoint derivatives on the assembly; other outputs: central "
                   "differences)" if jacobian == "implicit" else "central finite differences"),
-        converged=ok, message=message, nfev=count[0], outputs=dict(y),
+        converged=ok, message=message, nfev=count[0], outputs=dict(y), flags=flags,
     )

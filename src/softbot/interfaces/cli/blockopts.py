@@ -1,52 +1,35 @@
-"""Options shared by the building-block commands (block, chain, table, grasp, calibrate)."""
+"""Options shared by the building-block commands (block, chain, table, grasp, calibrate).
+
+The readers live in ``softbot.robotfile.chain`` (the same ones read a chain robot file); they are
+imported on use, so that ``--help`` loads neither pint nor pydantic."""
 
 from __future__ import annotations
 
 import argparse
 from typing import TYPE_CHECKING
 
-from softbot.errors import InputError
-from softbot.units import parse_range
-
 if TYPE_CHECKING:
     import numpy as np
 
 
-def add_voltage_option(p: argparse.ArgumentParser, default: str = "0:2.8:0.1kV") -> None:
+def add_voltage_option(p: argparse.ArgumentParser, default: str | None = "0:2.8:0.1kV") -> None:
+    shown = default or "0:2.8:0.1kV"
     p.add_argument(
-        "--voltage", default=default, help=f"voltage or ramp start:stop:step or list, with unit (default {default})"
+        "--voltage", default=default, help=f"voltage or ramp start:stop:step or list, with unit (default {shown})"
     )
 
 
 def parse_voltages(text: str) -> np.ndarray:
-    import numpy as np
+    from softbot.robotfile.chain import voltage_ramp
 
-    v = parse_range(text, "voltage", "--voltage")
-    if np.any(v < 0):
-        raise InputError("--voltage", f"voltages must be >= 0, got {text!r}")
-    if np.any(np.diff(v) <= 0):
-        raise InputError("--voltage", f"voltages must increase along the ramp, got {text!r}")
-    return v
+    return voltage_ramp(text)
 
 
 def parse_loads(text: str, field: str = "--load") -> np.ndarray:
     """Tip loads as masses ("1,3,6g": their weights) or forces ("0.01,0.03N"), in newtons."""
-    import numpy as np
+    from softbot.robotfile.chain import tip_loads
 
-    from softbot.components.dea_block import G
-
-    try:
-        vals = parse_range(text, "mass", field) * G
-    except InputError:
-        try:
-            vals = parse_range(text, "force", field)
-        except InputError:
-            raise InputError(
-                field, f"cannot read {text!r} as masses (e.g. '3g', '1,3,6g') or forces ('0.03N')"
-            ) from None
-    if np.any(vals < 0):
-        raise InputError(field, f"loads must be >= 0, got {text!r}")
-    return vals
+    return tip_loads(text, field)
 
 
 def overrides(args: argparse.Namespace) -> dict[str, float]:

@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     targets = [parse_target(t) for t in args.target]
     r = fit(doc, names, targets, jacobian=args.jacobian, max_nfev=args.max_nfev)
     if args.json:
-        print_json(r.as_dict())
+        print_json(r.to_json())
         return 0
     print_table(
         ["parameter", "start (SI)", "fitted (SI)", "std. error (SI)", "unit", "identifiable"],

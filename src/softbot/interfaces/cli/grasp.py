@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
-from softbot.errors import InputError
-from softbot.interfaces.cli.blockopts import overrides, parse_voltages
+from softbot.interfaces.cli.blockopts import overrides
 from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
     add_output_options,
@@ -15,10 +14,11 @@ from softbot.interfaces.cli.common import (
     print_json,
     print_table,
 )
-from softbot.models.designs import design, parse_ids
-from softbot.units import parse_quantity
+from softbot.robotfile.document import load_robot_file
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from softbot.models.gripper import Gripper
 
 
@@ -31,67 +31,38 @@ def register(sub: argparse._SubParsersAction) -> None:
         "force is solved at each higher voltage. Defaults: the paper's demonstration (two fingers of two "
         "ID-36 blocks, 8 g object).",
     )
-    p.add_argument("--ids", default="36,36", help="design IDs of one finger, base to tip (default 36,36)")
-    p.add_argument("--fingers", type=int, default=2, help="number of fingers N_f sharing the weight (default 2)")
-    p.add_argument("--object-mass", default="8g", help="object mass (default 8g)")
-    p.add_argument("--object-width", default="20mm", help="object width between the faces (default 20mm)")
-    p.add_argument("--friction", default="0.5", help="fingertip-object friction coefficient (default 0.5)")
-    p.add_argument("--base-angle", default="45deg", help="inward tilt of the finger bases (default 45deg)")
-    p.add_argument("--base-gap", default="auto", help="distance between finger bases, or auto (face at mid-stroke)")
-    p.add_argument("--voltage", default="0:2.8:0.05kV", help="voltage ramp (default 0:2.8:0.05kV)")
+    p.add_argument("robot", nargs="?", default=None, metavar="ROBOT.toml",
+                   help="a chain robot file with [gripper] and [object] tables (optional; e.g. examples/gripper.toml)")
+    p.add_argument("--ids", default=None, help="design IDs of one finger, base to tip (default 36,36)")
+    p.add_argument("--fingers", type=int, default=None, help="number of fingers N_f sharing the weight (default 2)")
+    p.add_argument("--object-mass", default=None, help="object mass (default 8g)")
+    p.add_argument("--object-width", default=None, help="object width between the faces (default 20mm)")
+    p.add_argument("--friction", default=None, help="fingertip-object friction coefficient (default 0.5)")
+    p.add_argument("--base-angle", default=None, help="inward tilt of the finger bases (default 45deg)")
+    p.add_argument("--base-gap", default=None, help="distance between finger bases, or auto (face at mid-stroke)")
+    p.add_argument("--voltage", default=None, help="voltage ramp (default 0:2.8:0.05kV)")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p)
     p.set_defaults(func=run)
 
 
-def build_gripper(args: argparse.Namespace, v_max: float) -> Gripper:
-    ids = parse_ids(args.ids)
-    if len(ids) < 2:
-        raise InputError("--ids", "a finger needs at least two blocks (its tip sticks to the object)")
-    if args.fingers < 1:
-        raise InputError("--fingers", f"must be >= 1, got {args.fingers}")
-    sets = overrides(args)
-    import numpy as np  # the compute layers, once the input read without them is accepted
+def build_gripper(args: argparse.Namespace) -> tuple[Gripper, np.ndarray]:
+    """The gripper and its voltage ramp from the file (if given) and the flags, which override it."""
+    from softbot.robotfile.chain import read_gripper
 
-    from softbot.analyses.grasp import auto_base_x
-    from softbot.components.dea_block import make_block
-    from softbot.models.block_inputs import check_values
-    from softbot.models.gripper import Gripper, make_finger
+    flags = {"ids": args.ids, "fingers": args.fingers, "object_mass": args.object_mass,
+             "object_width": args.object_width, "friction": args.friction, "base_angle": args.base_angle,
+             "base_gap": args.base_gap, "voltage": args.voltage, "sets": overrides(args)}
+    doc = None if args.robot is None else load_robot_file(args.robot)
+    gi = read_gripper(doc, flags)
+    from softbot.studies.chain_outputs import gripper_of  # the compute layers, once the input is accepted
 
-    blocks = []
-    for i in ids:
-        D, L, lam = design(i)
-        blocks.append(make_block(check_values({"D": D, "L": L, "lambda1": lam, **sets}, where=f"block {i}: ")))
-    beta = parse_quantity(args.base_angle, "angle", "--base-angle")
-    if not 0 <= beta < np.pi / 2:
-        raise InputError("--base-angle", f"must be in [0, 90) deg, got {args.base_angle!r}")
-    mass = parse_quantity(args.object_mass, "mass", "--object-mass")
-    width = parse_quantity(args.object_width, "length", "--object-width")
-    mu = parse_quantity(args.friction, "dimensionless", "--friction")
-    if mass <= 0:
-        raise InputError("--object-mass", f"must be > 0, got {args.object_mass!r}")
-    if width <= 0:
-        raise InputError("--object-width", f"must be > 0, got {args.object_width!r}")
-    if mu <= 0:
-        raise InputError("--friction", f"must be > 0, got {args.friction!r}")
-    finger = make_finger(blocks, beta)
-    if args.base_gap == "auto":
-        try:
-            base_x = auto_base_x(finger, beta, v_max, width / 2)
-        except ValueError as exc:
-            raise InputError("--base-gap auto", str(exc)) from None
-    else:
-        base_x = parse_quantity(args.base_gap, "length", "--base-gap") / 2
-        if base_x <= 0:
-            raise InputError("--base-gap", f"must be > 0, got {args.base_gap!r}")
-    return Gripper(finger=finger, n_fingers=args.fingers, base_angle=beta, base_x=base_x,
-                   object_half_width=width / 2, object_mass=mass, friction=mu)
+    return gripper_of(gi), gi.finger.voltages
 
 
 def run(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
-    voltages = parse_voltages(args.voltage)
-    g = build_gripper(args, float(voltages[-1]))
+    g, voltages = build_gripper(args)
     import numpy as np
 
     from softbot.analyses.grasp import grasp

@@ -1,0 +1,331 @@
+"""The robot kind ``chain``: a chain of DEA/NiTi building blocks (Atia et al. 2024), and, with
+``[gripper]`` and ``[object]`` tables, a gripper of identical such fingers holding an object::
+
+    kind = "chain"
+    name = "finger"
+    blocks = [63, 35, 4]              # base to tip: look-up-table design IDs, or custom blocks
+                                      #   { D = "0.44 mm", L = "12.5 mm", lambda1 = 2.1 }
+    phi = ["0 deg", "30 deg", "0 deg"]  # direction angle per block, or one for all (default 0)
+    voltage = "0:2.8:0.1 kV"          # the ramp (a value or a list also; sweep points set one value)
+
+    [block]                           # block parameters for every block (the names --set takes)
+    t0 = "43.13 um"
+
+    [tip]
+    load = "3 g"                      # a tip mass (its weight) or a force along gravity ("0.03 N")
+    force = "0, 0, -0.05 N"           # a tip force vector Fx, Fy, Fz in the base frame
+
+    [gripper]                         # fingers hanging from a palm (softbot.models.gripper)
+    fingers = 2
+    base_angle = "45 deg"             # inward tilt of the finger bases
+    base_gap = "auto"                 # distance between the bases, or auto: object face at mid-stroke
+
+    [object]
+    mass = "8 g"
+    width = "20 mm"
+    friction = 0.5
+
+The command line builds the same things from its flags (``softbot chain --ids``, ``softbot grasp``):
+each input is a (value, field) pair, so a refusal names the flag or the file's field it came from, and
+a flag given beside a file overrides that field. ``read_chain`` / ``read_gripper`` need pydantic and
+pint only (a bad file is refused before JAX is imported); ``build_chain`` / ``make_finger`` assemble
+the JAX model (``softbot.models.chain.Chain``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from softbot.components.block_defaults import G
+from softbot.errors import InputError
+from softbot.models.block_inputs import check_values, parse_overrides
+from softbot.models.designs import design, parse_ids
+from softbot.robotfile.base import Q, Strict, validate
+from softbot.units import parse_quantity, parse_range
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from softbot.models.chain import Chain
+
+DEFAULT_VOLTAGE = "0:2.8:0.1kV"  # softbot chain's ramp
+GRASP_VOLTAGE = "0:2.8:0.05kV"  # softbot grasp's ramp
+# softbot grasp's defaults: the paper's demonstration (Section 4.3; the inferred ones in models/gripper.py)
+GRASP_DEFAULTS: dict[str, Any] = {
+    "ids": "36,36", "fingers": 2, "object_mass": "8g", "object_width": "20mm", "friction": "0.5",
+    "base_angle": "45deg", "base_gap": "auto",
+}
+
+
+class CustomBlockSpec(Strict):
+    D: Q
+    L: Q
+    lambda1: Q
+
+
+class TipSpec(Strict):
+    load: Q = "0 g"
+    force: Q | list[Q] | None = None
+
+
+class GripperSpec(Strict):
+    fingers: int = GRASP_DEFAULTS["fingers"]
+    base_angle: Q = GRASP_DEFAULTS["base_angle"]
+    base_gap: Q = GRASP_DEFAULTS["base_gap"]
+
+
+class ObjectSpec(Strict):
+    mass: Q = GRASP_DEFAULTS["object_mass"]
+    width: Q = GRASP_DEFAULTS["object_width"]
+    friction: Q = GRASP_DEFAULTS["friction"]
+
+
+class ChainSpec(Strict):
+    kind: str = "chain"
+    name: str = ""
+    blocks: list[int | CustomBlockSpec] = []
+    phi: Q | list[Q] | None = None
+    voltage: Q | list[Q] | None = None
+    block: dict[str, Q] = {}
+    tip: TipSpec = TipSpec()
+    gripper: GripperSpec | None = None
+    object: ObjectSpec | None = None
+
+
+@dataclass(frozen=True)
+class ChainInputs:
+    """A chain of blocks and its loading, in SI, read from a file or from flags (nothing built yet)."""
+
+    name: str
+    ids: list[int] | None  # the blocks' design IDs (None where a block is a custom one)
+    values: list[dict[str, float]]  # per block: checked block parameters (given ones; defaults filled later)
+    parameters: dict[str, float]  # the block parameters set for every block
+    phi: np.ndarray  # (m,) rad
+    voltages: np.ndarray  # V, increasing
+    load: float  # N, tip weight
+    force: np.ndarray | None  # (3,) N, tip force in the base frame
+
+
+@dataclass(frozen=True)
+class GripperInputs:
+    """A gripper's fingers and object in SI; ``base_x`` None means auto (found by the analysis)."""
+
+    finger: ChainInputs
+    n_fingers: int
+    base_angle: float  # rad
+    base_x: float | None  # m, |X| of a finger base
+    base_gap_field: str  # where the base gap was given (a refusal of "auto" names it)
+    object_half_width: float  # m
+    object_mass: float  # kg
+    friction: float
+
+
+# ----------------------------------------------------------------------------------- the pieces
+def voltage_ramp(text: Any, field: str = "--voltage") -> np.ndarray:
+    """Voltages (V) of a ramp, a value or a list, all >= 0 and increasing."""
+    import numpy as np
+
+    v = parse_range(_text(text), "voltage", field)
+    if np.any(v < 0):
+        raise InputError(field, f"voltages must be >= 0, got {text!r}")
+    if np.any(np.diff(v) <= 0):
+        raise InputError(field, f"voltages must increase along the ramp, got {text!r}")
+    return v
+
+
+def tip_loads(text: Any, field: str = "--load") -> np.ndarray:
+    """Tip loads as masses ("1,3,6g": their weights) or forces ("0.01,0.03N"), in newtons."""
+    import numpy as np
+
+    text = _text(text)
+    try:
+        vals = parse_range(text, "mass", field) * G
+    except InputError:
+        try:
+            vals = parse_range(text, "force", field)
+        except InputError:
+            raise InputError(
+                field, f"cannot read {text!r} as masses (e.g. '3g', '1,3,6g') or forces ('0.03N')"
+            ) from None
+    if np.any(vals < 0):
+        raise InputError(field, f"loads must be >= 0, got {text!r}")
+    return vals
+
+
+def tip_force(text: Any, field: str = "--force") -> np.ndarray:
+    force = parse_range(_text(text), "force", field)
+    if force.size != 3:
+        raise InputError(field, f"needs three components Fx,Fy,Fz, got {force.size}")
+    return force
+
+
+def block_angles(text: Any, m: int, field: str = "--phi") -> np.ndarray:
+    """Direction angles (rad) of m blocks from one angle for all or one per block (None: all 0)."""
+    import numpy as np
+
+    if text is None:
+        return np.zeros(m)
+    phi = parse_range(_text(text), "angle", field)
+    if phi.size == 1:
+        phi = np.full(m, phi[0])
+    if phi.size != m:
+        raise InputError(field, f"needs one angle or {m} (one per block), got {phi.size}")
+    return phi
+
+
+def design_blocks(ids: list[int]) -> list[dict[str, float]]:
+    """(D, L, λ1) of look-up-table designs as block parameters."""
+    return [dict(zip(("D", "L", "lambda1"), design(i), strict=True)) for i in ids]
+
+
+def checked_blocks(bases: list[dict[str, float]], labels: list[str], sets: dict[str, float]) -> list[dict[str, float]]:
+    """Each block's own parameters with the common ones, range-checked; a refusal names the block."""
+    return [check_values({**b, **sets}, where=f"{label}: ") for b, label in zip(bases, labels, strict=True)]
+
+
+def _text(value: Any) -> str:
+    """A file's value as the text the flags take: "0.31 mm", 2.1 -> "2.1", a list -> "a, b, c"."""
+    if isinstance(value, list):
+        return ", ".join(_text(v) for v in value)
+    return str(value)
+
+
+def _read_blocks(spec: ChainSpec) -> tuple[list[dict[str, float]], list[str]]:
+    bases, labels = [], []
+    for k, b in enumerate(spec.blocks):
+        where = f"blocks.{k}"
+        if isinstance(b, int):
+            try:
+                bases.append(design_blocks([b])[0])
+            except InputError as exc:
+                raise InputError(where, exc.message) from None
+            labels.append(f"{where} (ID {b})")
+        else:
+            bases.append({
+                "D": parse_quantity(b.D, "length", f"{where}.D"),
+                "L": parse_quantity(b.L, "length", f"{where}.L"),
+                "lambda1": parse_quantity(b.lambda1, "dimensionless", f"{where}.lambda1"),
+            })
+            labels.append(where)
+    return bases, labels
+
+
+# ------------------------------------------------------------------------------------- readers
+def read_chain(doc: dict[str, Any] | None, flags: dict[str, Any] | None = None) -> ChainInputs:
+    """The chain of a ``kind = "chain"`` document (None: flags only); ``flags`` (the given command-line
+    values ids, phi, voltage, load, force, sets) override the file's fields."""
+    flags = {k: v for k, v in (flags or {}).items() if v is not None}
+    spec = _spec(doc)
+    common = parse_overrides({k: _text(v) for k, v in spec.block.items()}, prefix="block.")
+    ids: list[int] | None
+    if "ids" in flags:
+        ids = parse_ids(flags["ids"])
+        bases, labels = design_blocks(ids), [f"block {i}" for i in ids]
+    elif not spec.blocks:
+        raise InputError("blocks", "give the blocks, base to tip: design IDs such as [63, 35, 4] or "
+                                   "{ D = ..., L = ..., lambda1 = ... }")
+    else:
+        bases, labels = _read_blocks(spec)
+        ids = [b for b in spec.blocks if isinstance(b, int)]
+        ids = ids if len(ids) == len(spec.blocks) else None
+    sets = {**common, **flags.get("sets", {})}
+    values = checked_blocks(bases, labels, sets)
+    phi_text, phi_field = _pick(flags, "phi", spec.phi, "phi")
+    phi = block_angles(phi_text, len(values), phi_field)
+    voltages = voltage_ramp(*_pick(flags, "voltage", spec.voltage or DEFAULT_VOLTAGE, "voltage"))
+    load_text, load_field = _pick(flags, "load", spec.tip.load, "tip.load")
+    loads = tip_loads(load_text, load_field)
+    if loads.size != 1:
+        raise InputError(load_field, "chain takes one load")
+    force_text, force_field = _pick(flags, "force", spec.tip.force, "tip.force")
+    force = None if force_text is None else tip_force(force_text, force_field)
+    return ChainInputs(name=spec.name, ids=ids, values=values, parameters=sets, phi=phi,
+                       voltages=voltages, load=float(loads[0]), force=force)
+
+
+def _spec(doc: dict[str, Any] | None) -> ChainSpec:
+    if doc is None:
+        return ChainSpec()
+    spec: ChainSpec = validate(ChainSpec, {k: v for k, v in doc.items() if not k.startswith("__")})
+    if spec.kind != "chain":
+        raise InputError("kind", f'expected "chain", got {spec.kind!r}')
+    return spec
+
+
+def read_gripper(doc: dict[str, Any] | None, flags: dict[str, Any]) -> GripperInputs:
+    """A gripper from a ``kind = "chain"`` document with ``[gripper]``/``[object]`` tables, or (``doc``
+    None) from the flags of ``softbot grasp`` alone; given flags override the file's fields."""
+    import numpy as np
+
+    given = {k: v for k, v in flags.items() if v is not None}
+    spec = _spec(doc)
+    if doc is None:
+        given.setdefault("ids", GRASP_DEFAULTS["ids"])
+    if spec.voltage is None:
+        given.setdefault("voltage", GRASP_VOLTAGE)
+    finger = read_chain(doc, {k: given.get(k) for k in ("ids", "sets", "voltage")})
+    g, o = spec.gripper or GripperSpec(), spec.object or ObjectSpec()
+    prefix = {"gripper": "gripper.", "object": "object."}
+    if len(finger.values) < 2:
+        raise InputError("--ids" if "ids" in given else "blocks",
+                         "a finger needs at least two blocks (its tip sticks to the object)")
+
+    def pick(key: str, table: str, attr: str, value: Any) -> tuple[Any, str]:
+        if key in given:
+            return given[key], "--" + key.replace("_", "-")
+        return value, (f"{prefix[table]}{attr}" if doc is not None else "--" + key.replace("_", "-"))
+
+    n, n_field = pick("fingers", "gripper", "fingers", g.fingers)
+    if int(n) < 1:
+        raise InputError(n_field, f"must be >= 1, got {n}")
+    beta_text, f_beta = pick("base_angle", "gripper", "base_angle", g.base_angle)
+    beta = parse_quantity(_text(beta_text), "angle", f_beta)
+    if not 0 <= beta < np.pi / 2:
+        raise InputError(f_beta, f"must be in [0, 90) deg, got {beta_text!r}")
+    mass_text, f_mass = pick("object_mass", "object", "mass", o.mass)
+    width_text, f_width = pick("object_width", "object", "width", o.width)
+    mu_text, f_mu = pick("friction", "object", "friction", o.friction)
+    mass = parse_quantity(_text(mass_text), "mass", f_mass)
+    width = parse_quantity(_text(width_text), "length", f_width)
+    mu = parse_quantity(_text(mu_text), "dimensionless", f_mu)
+    if mass <= 0:
+        raise InputError(f_mass, f"must be > 0, got {mass_text!r}")
+    if width <= 0:
+        raise InputError(f_width, f"must be > 0, got {width_text!r}")
+    if mu <= 0:
+        raise InputError(f_mu, f"must be > 0, got {mu_text!r}")
+    gap_text, f_gap = pick("base_gap", "gripper", "base_gap", g.base_gap)
+    base_x = None
+    if _text(gap_text) != "auto":
+        base_x = parse_quantity(_text(gap_text), "length", f_gap) / 2
+        if base_x <= 0:
+            raise InputError(f_gap, f"must be > 0, got {gap_text!r}")
+    else:
+        f_gap = f"{f_gap} auto"
+    return GripperInputs(finger=finger, n_fingers=int(n), base_angle=beta, base_x=base_x, base_gap_field=f_gap,
+                         object_half_width=width / 2, object_mass=mass, friction=mu)
+
+
+def _pick(flags: dict[str, Any], key: str, file_value: Any, field: str) -> tuple[Any, str]:
+    """A flag's value (named by the flag) where given, else the file's (named by its field)."""
+    if key in flags:
+        return flags[key], f"--{key}"
+    return file_value, field
+
+
+# ------------------------------------------------------------------------------------ the models
+def build_chain(c: ChainInputs) -> Chain:
+    """The chain model (JAX) of checked inputs: the one place a chain is assembled from its blocks."""
+    from softbot.components.dea_block import make_block  # JAX: loaded once the input is accepted
+    from softbot.models.chain import make_chain
+
+    return make_chain([make_block(v) for v in c.values], phi=c.phi)
+
+
+def make_finger(c: ChainInputs, beta: float) -> Chain:
+    """A hanging finger of the gripper: the chain with gravity along the tilted base's axis."""
+    from softbot.components.dea_block import make_block
+    from softbot.models.gripper import make_finger as finger
+
+    return finger([make_block(v) for v in c.values], beta)
