@@ -67,8 +67,8 @@ def fit_outputs(doc: dict[str, Any]) -> dict[str, float]:
         _, r = _grasp(doc)
         return {"grasp_force": float(r.grasp_force),
                 "touch_voltage": float("nan") if r.touch_voltage is None else float(r.touch_voltage)}
-    r = chain_state(read_chain(doc))
-    theta, tip = np.asarray(r.theta[-1], float), np.asarray(r.tip_position[-1], float)
+    s = chain_state(read_chain(doc))
+    theta, tip = np.asarray(s.theta[-1], dtype=float), np.asarray(s.tip_position[-1], dtype=float)
     out = {f"theta{j + 1}": float(t) for j, t in enumerate(theta)}
     out.update(total_theta=float(np.sum(theta)), tip_x=float(tip[0]), tip_y=float(tip[1]), tip_z=float(tip[2]))
     return out
@@ -88,8 +88,8 @@ def sweep_outputs(doc: dict[str, Any]) -> dict[str, float | bool]:
             "converged": bool(gr.converged),
         }
     r = chain_state(read_chain(doc))
-    theta_deg = np.degrees(np.asarray(r.theta[-1], float))
-    tip = 1e3 * np.asarray(r.tip_position[-1], float)
+    theta_deg = np.degrees(np.asarray(r.theta[-1], dtype=float))
+    tip = 1e3 * np.asarray(r.tip_position[-1], dtype=float)
     out: dict[str, float | bool] = {f"theta{j + 1}_deg": float(t) for j, t in enumerate(theta_deg)}
     out.update(
         total_theta_deg=float(np.sum(theta_deg)), tip_x_mm=float(tip[0]), tip_y_mm=float(tip[1]),

@@ -28,8 +28,8 @@ from softbot.analyses.equilibrium import follow
 from softbot.analyses.grasp import GraspResult, _finger_energy, auto_base_x, grasp
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
-from softbot.models.designs import design
 from softbot.models.gripper import Gripper, finger_frame, make_finger
+from softbot.robotfile.chain import design_blocks
 
 # The paper's demonstration and softbot's stated choices for what it leaves unstated (models.gripper).
 PAPER_IDS = (36, 36)
@@ -49,8 +49,7 @@ def paper_gripper(
     friction: float = FRICTION,
 ) -> Gripper:
     """The paper's gripper; ``base_x`` (half the base gap) None places the face at mid-stroke (auto)."""
-    blocks = [blk.make_block({**(overrides or {}), **dict(zip(("D", "L", "lambda1"), design(i), strict=True))})
-              for i in PAPER_IDS]
+    blocks = [blk.make_block({**(overrides or {}), **b}) for b in design_blocks(list(PAPER_IDS))]
     finger = make_finger(blocks, base_angle)
     bx = auto_base_x(finger, base_angle, V_MAX, OBJECT_WIDTH / 2) if base_x is None else base_x
     return Gripper(finger=finger, n_fingers=N_FINGERS, base_angle=base_angle, base_x=bx,

@@ -1,9 +1,12 @@
 """``softbot fit ROBOT.toml --free L_BD,L_AB --target "f1=22.79 Hz" --target "drive_force=0.25 N"``:
-named parameters of a frame robot file fitted to stated facts (softbot.studies.fit).
+named parameters of a robot file (a frame, or a chain: ``chain.<name>`` targets) fitted to stated facts
+(softbot.studies.fit).
 
 Outputs that can be targets: f1, f2, ... (modes), drive_force, drive_stiffness, modal_mass (static),
 f_rayleigh, f_rayleigh_normal, f_rayleigh_printed ([rayleigh] model), peak_freq, peak_speed (response),
-walk.<name> (a robot kind's walk outputs, where it has them). A target may carry an uncertainty,
+walk.<name> (a robot kind's walk outputs, where it has them), chain.<name> (a chain file: theta1, ...,
+total_theta, tip_x, tip_y, tip_z at the end of its ramp; a gripper: grasp_force, touch_voltage).
+A target may carry an uncertainty,
 "f1=22.79 Hz ± 0.1 Hz"; without one it is exact to the digits written.
 
 JSON: ``fitted`` {name: {value, unit (SI), field, start}}, ``stderr`` {name: SI value or null when not
@@ -22,7 +25,7 @@ from softbot.robotfile.document import load_robot_file, with_values
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("fit", help="fit named parameters of a frame robot file to stated outputs")
+    p = sub.add_parser("fit", help="fit named parameters of a robot file (frame or chain) to stated outputs")
     p.add_argument("robot", metavar="ROBOT.toml")
     p.add_argument("--free", required=True, help="parameters to fit, comma-separated (e.g. L_BD,L_AB)")
     p.add_argument("--target", action="append", default=[], metavar="OUTPUT=VALUE",
