@@ -94,6 +94,19 @@ def test_fit_on_a_chain_file_recovers_t0(tmp_path):
     assert float(ds["fitted"].sel(parameter="t0")) == pytest.approx(50e-6, rel=1e-5)
 
 
+def test_fit_command_on_a_chain_file(tmp_path, capsys):
+    from softbot.studies.chain_outputs import fit_outputs
+
+    p = tmp_path / "fit.toml"
+    p.write_text('kind = "chain"\nblocks = [36, 36]\nvoltage = "2.8 kV"\n[block]\nt0 = "43.13 um"\n')
+    truth = fit_outputs(with_values(load_robot_file(p), {"t0": "47 um"}))["total_theta"]
+    code, out, _ = run(capsys, "fit", p, "--free", "t0", "--target", f"chain.total_theta={truth!r} rad ± 1e-7 rad",
+                       "--json")
+    d = json.loads(out)
+    assert code == 0 and d["converged"] is True and "flags" in d and d["method"]
+    assert d["fitted"]["t0"]["value"] == pytest.approx(47e-6, rel=1e-5)
+
+
 def test_fit_result_satisfies_the_result_protocol():
     from softbot.results import Result
     from softbot.studies.fit import FitResult

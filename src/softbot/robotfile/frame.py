@@ -389,32 +389,36 @@ def _stiffness(value: Q, direction: str | None, q: Quantities, field: str) -> fl
     return q(value, "stiffness", field)
 
 
+def _later(ref: str, built: Any, declared: Any, field: str, what: str) -> bool:
+    """True while ``ref`` is declared but not built yet (its turn comes in a later pass); a name
+    that is not declared at all is refused."""
+    if ref in built:
+        return False
+    if ref not in declared:
+        raise InputError(field, f"no {what} named {ref!r}")
+    return True
+
+
 def _try_node(fb: FrameBuilder, name: str, nd: NodeSpec, q: Quantities, spec: FrameSpec) -> bool:
     where = f"nodes.{name}"
     if nd.mirror_of is not None:
         if spec.symmetry is None:
             raise InputError(f"{where}.mirror_of", "needs a [symmetry] plane x = ...")
-        if nd.mirror_of not in fb._nodes:
-            if nd.mirror_of not in spec.nodes:
-                raise InputError(f"{where}.mirror_of", f"no node named {nd.mirror_of!r}")
+        if _later(nd.mirror_of, fb._nodes, spec.nodes, f"{where}.mirror_of", "node"):
             return False
         x0 = q(spec.symmetry.x, "length", "symmetry.x")
         p0 = fb.coords(nd.mirror_of)
         fb.node(name, 2.0 * x0 - p0[0], p0[1])
         return True
     if nd.on is not None:
-        if nd.on not in fb._curves:
-            if nd.on not in spec.curves:
-                raise InputError(f"{where}.on", f"no curve named {nd.on!r}")
+        if _later(nd.on, fb._curves, spec.curves, f"{where}.on", "curve"):
             return False
         x = q(nd.x, "length", f"{where}.x") if nd.x is not None else None
         s = q(nd.s, "length", f"{where}.s") if nd.s is not None else None
         fb.node_on(name, nd.on, x=x, s=s)
         return True
     if nd.from_ is not None:
-        if nd.from_ not in fb._nodes:
-            if nd.from_ not in spec.nodes:
-                raise InputError(f"{where}.from", f"no node named {nd.from_!r}")
+        if _later(nd.from_, fb._nodes, spec.nodes, f"{where}.from", "node"):
             return False
         p0 = fb.coords(nd.from_)
         if nd.dx is not None or nd.dy is not None:
@@ -422,9 +426,7 @@ def _try_node(fb: FrameBuilder, name: str, nd: NodeSpec, q: Quantities, spec: Fr
         else:
             L = q(nd.length, "length", f"{where}.length")
             if nd.tangent_of is not None:
-                if nd.tangent_of not in fb._curves:
-                    if nd.tangent_of not in spec.curves:
-                        raise InputError(f"{where}.tangent_of", f"no curve named {nd.tangent_of!r}")
+                if _later(nd.tangent_of, fb._curves, spec.curves, f"{where}.tangent_of", "curve"):
                     return False
                 d = nd.sense * L * fb.get_curve(nd.tangent_of).tangent(float(p0[0]))
             else:
