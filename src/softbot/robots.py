@@ -1,7 +1,9 @@
 """re-export until merge: the robot-file functions live in ``softbot.robotfile.document`` and the
-registry of kinds in ``softbot.studies.kinds``. The sweep helper's files (studies/sweep.py,
-interfaces/cli/sweep.py, tests/test_sweep.py, studies/frame_sweeps.py, benchmarks/bench_walk.py) and
-interfaces/cli/modes.py, cli/walk.py still import this module; the coordinator switches them over.
+registry of kinds in ``softbot.studies.kinds``. studies/sweep.py, studies/frame_sweeps.py,
+studies/crawler_studies.py, interfaces/cli/sweep.py, interfaces/cli/modes.py, tests/test_sweep.py,
+tests/test_frame_sweeps.py and benchmarks/bench_walk.py still import this module; the coordinator
+switches them over (the CLI modules import ``softbot.studies.kinds`` on use, since it loads the
+compute layers and ``--help`` must not).
 
 ``ROBOT_KINDS`` (module names, imported on use) stays here so that a kind registered by name (the
 sweep tests' fake kind) is found; ``kind_module`` falls back to it for kinds the studies registry lacks.

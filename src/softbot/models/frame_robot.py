@@ -75,9 +75,10 @@ class FrameRobot:
 def __getattr__(name: str) -> Any:
     """re-export until merge: ``frame_robot.load`` (now ``softbot.robotfile.frame_robot``) and
     ``frame_robot.response`` / ``modal_contributions`` (now ``softbot.analyses.frame_response``) for the
-    callers the coordinator switches over (studies/frame_sweeps.py, studies/bristle_walk.py,
-    studies/reproduce/bristle_robot.py, studies/demo_bristle.py, interfaces/cli/modes.py, cli/response.py,
-    tests/test_bristle_walk.py, benchmarks/bench_frame.py)."""
+    callers the coordinator switches over (``from softbot.models import frame_robot`` and then
+    ``frame_robot.load`` / ``frame_robot.response``: studies/frame_sweeps.py, studies/bristle_walk.py,
+    studies/reproduce/bristle_robot.py, tests/test_bristle_robot.py, tests/test_bristle_walk.py,
+    benchmarks/bench_frame.py)."""
     import importlib
 
     homes = {"load": "softbot.robotfile.frame_robot", "response": "softbot.analyses.frame_response",
