@@ -8,16 +8,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, ValidationError
 
 from softbot.components.block_defaults import BLOCK_PARAMETERS, PAPER_DEFAULTS
 from softbot.errors import InputError
-from softbot.robotfile.base import input_error
+from softbot.robotfile.base import Strict, input_error
 from softbot.units import parse_quantity
 
 
-class _BlockValues(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+class _BlockValues(Strict):
     D: float = Field(gt=0)
     L: float = Field(gt=0)
     lambda1: float = Field(gt=1)
