@@ -39,9 +39,9 @@ from typing import TYPE_CHECKING, Any
 
 from softbot.components.block_defaults import G
 from softbot.errors import InputError
-from softbot.models.block_inputs import check_values, parse_overrides
 from softbot.models.designs import design, parse_ids
 from softbot.robotfile.base import Q, Strict, validate
+from softbot.robotfile.block_inputs import check_values, parse_overrides
 from softbot.units import parse_quantity, parse_range
 
 if TYPE_CHECKING:

@@ -49,7 +49,7 @@ def block_values(args: argparse.Namespace) -> dict[str, float]:
         "lambda1": parse_quantity(args.lambda1, "dimensionless", "--lambda1"),
     }
     values.update(overrides(args))
-    from softbot.models.block_inputs import check_values
+    from softbot.robotfile.block_inputs import check_values
 
     return check_values(values)
 

@@ -34,6 +34,6 @@ def parse_loads(text: str, field: str = "--load") -> np.ndarray:
 
 def overrides(args: argparse.Namespace) -> dict[str, float]:
     from softbot.interfaces.cli.common import parse_sets
-    from softbot.models.block_inputs import parse_overrides
+    from softbot.robotfile.block_inputs import parse_overrides
 
     return parse_overrides(parse_sets(args.set))

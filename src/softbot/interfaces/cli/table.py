@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np  # the compute layers, once the input read without them is accepted
 
     from softbot.components.dea_block import G
-    from softbot.models.block_inputs import check_values
+    from softbot.robotfile.block_inputs import check_values
     from softbot.studies.table import lookup_table
 
     for i in (1, 84):  # validate overrides against both ends of the grid
