@@ -1,4 +1,7 @@
-"""The TOML form of a frame (pydantic), turned into a ``FrameBuilder``.
+"""The robot kind ``frame``: the TOML form of a frame (pydantic), turned into a ``FrameBuilder``.
+
+The drive, analysis and reduced-model tables are read by ``softbot.robotfile.frame_robot``, a
+walking robot's actuators, feet and ``[walk]`` by ``softbot.robotfile.walker``.
 
 Every quantity is a string with its unit ("20 mm", "2.5 g") or the name of an entry of
 ``[parameters]`` (so ``--set payload=9g`` changes every field that says ``m = "payload"``)::
@@ -64,17 +67,13 @@ from pydantic import BaseModel, ConfigDict, Field
 from softbot.errors import InputError
 from softbot.laws.damping import ConstantTau, DampingLaw, RateDependentTau, ViscousDashpot
 from softbot.materials import get_material
-from softbot.models.actuators import section_patch_override
 from softbot.models.frame import FrameBuilder, FrameModel, Section
-from softbot.models.spec_base import Q, Quantities, validate
+from softbot.robotfile.actuators import section_patch_override
+from softbot.robotfile.base import Q, Quantities, Strict, validate
 from softbot.units import ureg
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
-
-
-class SectionSpec(_Strict):
+class SectionSpec(Strict):
     material: str | None = None
     width: Q | None = None
     thickness: Q | None = None
@@ -88,14 +87,14 @@ class SectionSpec(_Strict):
     bonded_patch: str | None = None  # a piezo_patch actuator bonded on this section (composite)
 
 
-class CurveSpec(_Strict):
+class CurveSpec(Strict):
     shape: str
     start: str
     span: Q
     rise: Q
 
 
-class NodeSpec(_Strict):
+class NodeSpec(Strict):
     x: Q | None = None
     y: Q | None = None
     on: str | None = None
@@ -110,7 +109,7 @@ class NodeSpec(_Strict):
     mirror_of: str | None = None
 
 
-class MemberSpec(_Strict):
+class MemberSpec(Strict):
     from_: str = Field(alias="from")
     to: str
     section: str | None = None
@@ -123,7 +122,7 @@ class MemberSpec(_Strict):
     name: str = ""
 
 
-class KelvinVoigtSpec(_Strict):
+class KelvinVoigtSpec(Strict):
     tau_A: Q | None = None
     tau_B: Q | None = None
     rate: Literal["f", "omega"] = "f"
@@ -131,7 +130,7 @@ class KelvinVoigtSpec(_Strict):
     c: Q | None = None
 
 
-class SpringSpec(_Strict):
+class SpringSpec(Strict):
     between: list[str] | None = None
     node: str | None = None
     direction: Literal["x", "y", "rotation"] | None = None
@@ -142,18 +141,18 @@ class SpringSpec(_Strict):
     name: str = ""
 
 
-class MassSpec(_Strict):
+class MassSpec(Strict):
     node: str
     m: Q
     inertia: Q | None = None
 
 
-class SupportSpec(_Strict):
+class SupportSpec(Strict):
     node: str
     fix: list[Literal["x", "y", "rotation"]]
 
 
-class SymmetrySpec(_Strict):
+class SymmetrySpec(Strict):
     x: Q
     impose: Literal["symmetric", "antisymmetric"] | None = None
 
@@ -390,32 +389,36 @@ def _stiffness(value: Q, direction: str | None, q: Quantities, field: str) -> fl
     return q(value, "stiffness", field)
 
 
+def _later(ref: str, built: Any, declared: Any, field: str, what: str) -> bool:
+    """True while ``ref`` is declared but not built yet (its turn comes in a later pass); a name
+    that is not declared at all is refused."""
+    if ref in built:
+        return False
+    if ref not in declared:
+        raise InputError(field, f"no {what} named {ref!r}")
+    return True
+
+
 def _try_node(fb: FrameBuilder, name: str, nd: NodeSpec, q: Quantities, spec: FrameSpec) -> bool:
     where = f"nodes.{name}"
     if nd.mirror_of is not None:
         if spec.symmetry is None:
             raise InputError(f"{where}.mirror_of", "needs a [symmetry] plane x = ...")
-        if nd.mirror_of not in fb._nodes:
-            if nd.mirror_of not in spec.nodes:
-                raise InputError(f"{where}.mirror_of", f"no node named {nd.mirror_of!r}")
+        if _later(nd.mirror_of, fb._nodes, spec.nodes, f"{where}.mirror_of", "node"):
             return False
         x0 = q(spec.symmetry.x, "length", "symmetry.x")
         p0 = fb.coords(nd.mirror_of)
         fb.node(name, 2.0 * x0 - p0[0], p0[1])
         return True
     if nd.on is not None:
-        if nd.on not in fb._curves:
-            if nd.on not in spec.curves:
-                raise InputError(f"{where}.on", f"no curve named {nd.on!r}")
+        if _later(nd.on, fb._curves, spec.curves, f"{where}.on", "curve"):
             return False
         x = q(nd.x, "length", f"{where}.x") if nd.x is not None else None
         s = q(nd.s, "length", f"{where}.s") if nd.s is not None else None
         fb.node_on(name, nd.on, x=x, s=s)
         return True
     if nd.from_ is not None:
-        if nd.from_ not in fb._nodes:
-            if nd.from_ not in spec.nodes:
-                raise InputError(f"{where}.from", f"no node named {nd.from_!r}")
+        if _later(nd.from_, fb._nodes, spec.nodes, f"{where}.from", "node"):
             return False
         p0 = fb.coords(nd.from_)
         if nd.dx is not None or nd.dy is not None:
@@ -423,9 +426,7 @@ def _try_node(fb: FrameBuilder, name: str, nd: NodeSpec, q: Quantities, spec: Fr
         else:
             L = q(nd.length, "length", f"{where}.length")
             if nd.tangent_of is not None:
-                if nd.tangent_of not in fb._curves:
-                    if nd.tangent_of not in spec.curves:
-                        raise InputError(f"{where}.tangent_of", f"no curve named {nd.tangent_of!r}")
+                if _later(nd.tangent_of, fb._curves, spec.curves, f"{where}.tangent_of", "curve"):
                     return False
                 d = nd.sense * L * fb.get_curve(nd.tangent_of).tangent(float(p0[0]))
             else:
