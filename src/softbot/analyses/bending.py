@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import partial
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
@@ -30,13 +31,17 @@ from softbot.analyses.equilibrium import (
     Newton,
     PathResult,
     Solver,
+    batched,
     follow,
-    jit_batched,
     minimize,
 )
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models import single_block as sb
+from softbot.results import Flag, dataset_attrs, header, json_ready
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 
 def solve_block(
@@ -60,7 +65,7 @@ def solve_chain(
     solver: Solver | None = None,
     theta0: Array | None = None,
 ) -> Equilibrium:
-    """Equilibrium angles of a chain (rad). Jitted per chain length.
+    """Equilibrium angles of a chain (rad). Jitted per chain shape (number of blocks), the chain an argument.
 
     Without ``theta0`` the start is each block's own equilibrium with gravity and loads left out (cheap
     scalar solves): the coupling through the weights is then a small correction, and Newton needs
@@ -86,7 +91,7 @@ def _solve_chain(
     chain: ch.Chain, voltage: Array, load: Array, force: Array, x0: Array | None, solver: Solver
 ) -> Equilibrium:
     start = decoupled_guess(chain, voltage) if x0 is None else x0
-    return minimize(ch.energy, start, (voltage, load, force, chain), solver)
+    return minimize(ch.ENERGY, start, (voltage, load, force, chain), solver)
 
 
 @dataclass(frozen=True)
@@ -104,10 +109,41 @@ class BendResult:
     tip_position: np.ndarray  # (K, 3)
     centroids: np.ndarray | None  # (K, m, 3) for chains
     method: str
+    flags: tuple[Flag, ...] = ()
 
     @property
     def valid(self) -> np.ndarray:
         return self.converged & self.stable
+
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), **json_ready({
+            "voltage": self.voltage, "theta": self.theta, "stable": self.stable,
+            "instability_voltage": self.instability_voltage, "field": self.field,
+            "above_breakdown": self.above_breakdown, "slack": self.slack, "tip_position": self.tip_position,
+            "centroids": self.centroids,
+        })}
+
+    def to_dataset(self) -> xr.Dataset:
+        """Over ``voltage`` (and ``block`` for a chain); ``instability_voltage`` an attribute (NaN: none)."""
+        import xarray as xr
+
+        per = ("voltage",) if self.theta.ndim == 1 else ("voltage", "block")
+        data: dict[str, Any] = {
+            "theta": (per, self.theta, {"units": "rad"}),
+            "converged": ("voltage", self.converged, {"units": ""}),
+            "stable": ("voltage", self.stable, {"units": ""}),
+            "field": (per, self.field, {"units": "V/m"}),
+            "above_breakdown": (per, self.above_breakdown, {"units": ""}),
+            "slack": (per, self.slack, {"units": ""}),
+            "tip_position": (("voltage", "xyz"), self.tip_position, {"units": "m"}),
+        }
+        if self.centroids is not None:
+            data["centroids"] = (("voltage", "block", "xyz"), self.centroids, {"units": "m"})
+        iv = np.nan if self.instability_voltage is None else self.instability_voltage
+        ds = xr.Dataset(data, coords={"voltage": ("voltage", self.voltage, {"units": "V"}), "xyz": ["x", "y", "z"]},
+                        attrs={**dataset_attrs(self), "instability_voltage": iv})
+        ds["xyz"].attrs["units"] = ""
+        return ds
 
 
 def film_flags(theta: Array, voltage: Array, p: blk.BlockParams) -> tuple[Array, Array, Array]:
@@ -137,7 +173,7 @@ def sweep_chain(
 ) -> BendResult:
     m = chain.phi.shape[0]
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
-    path = follow(ch.energy, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
+    path = follow(ch.ENERGY, jnp.zeros(m), np.asarray(voltages, dtype=float), (jnp.asarray(load), f, chain))
     return _path_result(path, chain, np.asarray(path.x))
 
 
@@ -175,21 +211,6 @@ def _path_result(path: PathResult, chain: ch.Chain, x: np.ndarray) -> BendResult
 FAST_BLOCK_SOLVER = FixedNewton(iters=5, max_step=0.8, judge="last")
 
 
-def _block_point(solver: Solver):
-    return _BLOCK_POINT.setdefault(solver, _make_block_point(solver))
-
-
-def _make_block_point(solver: Solver):
-    def one(pp: blk.BlockParams, v: Array, w: Array) -> tuple[Array, Array]:
-        r = minimize(sb.energy, jnp.asarray(0.0), (v, w, pp), solver)
-        return r.x, r.converged & r.stable
-
-    return one
-
-
-_BLOCK_POINT: dict[Solver, object] = {}
-
-
 def solve_blocks(
     p: blk.BlockParams,
     voltage: Array,
@@ -202,9 +223,18 @@ def solve_blocks(
     Returns (θ, ok) with ok = converged & stable. Only what is needed leaves the kernel: asking XLA for
     every field of ``Equilibrium`` over a large batch costs about half the throughput.
     """
-    return jit_batched(
-        _block_point(solver), p, jnp.asarray(voltage), jnp.asarray(load), batch_size=batch_size
-    )
+    return _solve_blocks(p, jnp.asarray(voltage), jnp.asarray(load), solver, batch_size)
+
+
+@partial(jax.jit, static_argnames=("solver", "batch_size"))
+def _solve_blocks(
+    p: blk.BlockParams, voltage: Array, load: Array, solver: Solver, batch_size: int
+) -> tuple[Array, Array]:
+    def one(pp: blk.BlockParams, v: Array, w: Array) -> tuple[Array, Array]:
+        r = minimize(sb.energy, jnp.asarray(0.0), (v, w, pp), solver)
+        return r.x, r.converged & r.stable
+
+    return batched(one, p, voltage, load, batch_size=batch_size)
 
 
 def solve_blocks_checked(p: blk.BlockParams, voltage: Array, load: Array) -> tuple[np.ndarray, np.ndarray]:
@@ -233,21 +263,17 @@ CHAIN_BATCH_SOLVER = FixedNewton(iters=4)
 def solve_chains(
     chain: ch.Chain, voltage: Array, load: Array, solver: Solver = CHAIN_BATCH_SOLVER, batch_size: int = 512
 ) -> tuple[Array, Array]:
-    """One chain design at many (voltage, tip weight) pairs: (θ (N, m), ok)."""
-    return jit_batched(_chain_point(chain, solver), jnp.asarray(voltage), jnp.asarray(load),
-                            batch_size=batch_size)
+    """One chain design at many (voltage, tip weight) pairs: (θ (N, m), ok).
+
+    The chain is an argument of the compiled solve, not a constant in it: one compilation per chain
+    shape (number of blocks, film law), solver and batch size serves every chain of that shape."""
+    return _solve_chains(chain, jnp.asarray(voltage), jnp.asarray(load), solver, batch_size)
 
 
-_CHAIN_POINT: dict[tuple[int, Solver], object] = {}
+@partial(jax.jit, static_argnames=("solver", "batch_size"))
+def _solve_chains(chain: ch.Chain, voltage: Array, load: Array, solver: Solver, batch_size: int) -> tuple[Array, Array]:
+    def one(v: Array, w: Array) -> tuple[Array, Array]:
+        r = _solve_chain(chain, v, w, jnp.zeros(3), None, solver)
+        return r.x, r.converged & r.stable
 
-
-def _chain_point(chain: ch.Chain, solver: Solver):
-    key = (id(chain), solver)
-    if key not in _CHAIN_POINT:
-
-        def one(v: Array, w: Array) -> tuple[Array, Array]:
-            r = solve_chain(chain, v, w, solver=solver)
-            return r.x, r.converged & r.stable
-
-        _CHAIN_POINT[key] = one
-    return _CHAIN_POINT[key]
+    return batched(one, voltage, load, batch_size=batch_size)

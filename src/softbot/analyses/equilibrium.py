@@ -1,6 +1,10 @@
-"""Equilibria of energies U(x; args): Newton on ∇U with the autodiff Hessian, and load-path following.
+"""Equilibria of energies U(x; args): Newton on ∇U with the Hessian, and load-path following.
 
-Solvers are values passed in (``minimize(f, x0, args, solver=Newton())``):
+The energy is a value (``softbot.energy.Energy``, or a plain function ``f(x, *args)``): the solvers
+use its structured ``derivatives`` when it has them, autodiff otherwise. Solvers are values passed in
+(``minimize(energy, x0, args, solver=Newton())``); energies and solvers are hashable and hold no
+numbers, everything numeric is in ``args``, so ``minimize`` is pure and jits once per shape
+(``jit_minimize``). No state is kept here between calls.
 
 ``Newton``        globalised: eigenvalue-modified Hessian (a descent direction even where U is not
                   convex), step cap and Armijo backtracking; iterates until converged or ``max_iter``.
@@ -11,24 +15,33 @@ Solvers are values passed in (``minimize(f, x0, args, solver=Newton())``):
                   must have a positive-definite Hessian). ``follow`` uses it to stay on one branch of
                   equilibria; when it fails, the branch has been lost (a fold: pull-in, snap-through).
 
-Every result says how it was obtained: ``converged``, ``stable`` (Hessian positive definite),
-``iterations``, ``step`` (size of the last Newton step) and ``min_eig``.
+Every result says how it was obtained: ``method``, ``converged``, ``stable`` (Hessian positive
+definite), ``iterations``, ``step`` (size of the last Newton step) and ``min_eig``; ``Equilibrium`` and
+``PathResult`` are ``softbot.results.Result``\ s.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from functools import partial
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from softbot.pytree import pytree_dataclass
+from softbot.energy import Energy, as_energy
+from softbot.pytree import pytree_dataclass, replace, static_field
+from softbot.results import Flag, dataset_attrs, header, json_ready
 
-Energy = Callable[..., Array]
+if TYPE_CHECKING:
+    import xarray as xr
+
+# what the solvers take: an ``Energy`` (with structured derivatives, if it has them) or a plain
+# function ``f(x, *args)`` (autodiff derivatives)
+EnergyLike = Energy | Callable[..., Array]
 
 
 @pytree_dataclass
@@ -39,28 +52,28 @@ class Equilibrium:
     iterations: Array
     converged: Array
     stable: Array
+    method: str = static_field(default="newton")
+    flags: tuple[Flag, ...] = static_field(default=())
 
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), **json_ready(self._fields())}
 
-# Energies may register a function returning (gradient, Hessian) that exploits their structure (for
-# a chain: separable internal energies plus kinematics); still autodiff, just with a smaller graph.
-_DERIVATIVES: dict[Any, Callable[..., tuple[Array, Array]]] = {}
+    def to_dataset(self) -> xr.Dataset:
+        """One variable per field; batch axes (those of ``converged``) are ``point_i``, those of x
+        beyond them ``dof``. Units are those of the energy's variables, which a solver does not know."""
+        import xarray as xr
 
+        batch = tuple(f"point_{i}" for i in range(np.ndim(self.converged)))
+        dof = ("dof",) * (np.ndim(self.x) - len(batch))
+        data = {k: ((*batch, *dof) if k == "x" else batch, np.asarray(v)) for k, v in self._fields().items()}
+        ds = xr.Dataset(data, attrs=dataset_attrs(self))
+        for k in ds.data_vars:
+            ds[k].attrs["units"] = ""
+        return ds
 
-def register_derivatives(energy: Energy, derivs: Callable[..., tuple[Array, Array]]) -> None:
-    """``derivs(x, *args) -> (∇U, ∇²U)`` for ``energy(x, *args)``; the solvers use it when present."""
-    _DERIVATIVES[energy] = derivs
-
-
-def _derivs(f: Energy, x: Array, args: tuple) -> tuple[Array, Array]:
-    """Gradient and Hessian in one forward-over-reverse pass (shares the primal work)."""
-    if f in _DERIVATIVES:
-        return _DERIVATIVES[f](x, *args)
-    grad = jax.grad(f)
-    if jnp.ndim(x) == 0:
-        return jax.jvp(lambda y: grad(y, *args), (x,), (jnp.ones_like(x),))
-    g = grad(x, *args)
-    H = jax.jacfwd(grad)(x, *args)
-    return g, H
+    def _fields(self) -> dict[str, Any]:
+        return {"x": self.x, "step": self.step, "min_eig": self.min_eig, "iterations": self.iterations,
+                "converged": self.converged, "stable": self.stable}
 
 
 def _min_eig(H: Array) -> Array:
@@ -72,12 +85,14 @@ def _cap(d: Array, max_step: float) -> Array:
     return d * jnp.minimum(1.0, max_step / jnp.where(n > 0, n, 1.0))
 
 
-def _finish(f: Energy, x: Array, args: tuple, step: Array, it: Array, xtol: float) -> Equilibrium:
+def _finish(
+    f: Energy, x: Array, args: tuple, step: Array, it: Array, xtol: float, method: str
+) -> Equilibrium:
     """Judge the result by the solver's own measure: the Newton step that would follow, and H there.
 
     Comparisons with NaN are False, so a diverged solve is never reported converged or stable.
     """
-    g, H = _derivs(f, x, args)
+    g, H = f.gradient_and_hessian(x, args)
     # materialise once: otherwise XLA re-derives the whole Newton chain for each output field
     x, g, H, step = jax.lax.optimization_barrier((x, g, H, step))
     if H.ndim == 0:
@@ -89,7 +104,8 @@ def _finish(f: Energy, x: Array, args: tuple, step: Array, it: Array, xtol: floa
         lam = jnp.linalg.eigvalsh(H)[0]
         stable = lam > 1e-12 * jnp.max(jnp.abs(H))
     return Equilibrium(
-        x=x, step=jnp.maximum(step, nxt), min_eig=lam, iterations=it, converged=nxt < xtol, stable=stable
+        x=x, step=jnp.maximum(step, nxt), min_eig=lam, iterations=it, converged=nxt < xtol, stable=stable,
+        method=method,
     )
 
 
@@ -108,14 +124,17 @@ class FixedNewton:
     judge: str = "next"
     xtol_last: float = 3e-7
 
-    def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+    method = "fixed-step newton"
+
+    def minimize(self, f: EnergyLike, x0: Array, args: tuple) -> Equilibrium:
+        f = as_energy(f)
         x0 = jnp.asarray(x0, dtype=float)
         if self.judge == "last":
             return self._minimize_last(f, x0, args)
 
         def body(_: int, s: tuple) -> tuple:
             x, _step, convex = s
-            g, H = _derivs(f, x, args)
+            g, H = f.gradient_and_hessian(x, args)
             if self.require_convex:
                 convex = convex & (_min_eig(H) > 0)
             d = self._direction(g, H)
@@ -125,7 +144,7 @@ class FixedNewton:
         x, step, convex = jax.lax.fori_loop(
             0, self.iters, body, (x0, jnp.asarray(jnp.inf), jnp.asarray(True)), unroll=x0.ndim == 0
         )
-        res = _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol)
+        res = _finish(f, x, args, step, jnp.asarray(self.iters), self.xtol, self.method)
         return self._convex_gate(res, convex)
 
     def _direction(self, g: Array, H: Array) -> Array:
@@ -139,17 +158,12 @@ class FixedNewton:
         return _cap(d, self.max_step)
 
     def _convex_gate(self, res: Equilibrium, convex: Array) -> Equilibrium:
-        if self.require_convex:
-            res = Equilibrium(
-                x=res.x, step=res.step, min_eig=res.min_eig, iterations=res.iterations,
-                converged=res.converged & convex, stable=res.stable,
-            )
-        return res
+        return replace(res, converged=res.converged & convex) if self.require_convex else res
 
     def _minimize_last(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
         x, d, H, convex = x0, jnp.asarray(jnp.inf), jnp.asarray(jnp.nan), jnp.asarray(True)
         for _ in range(self.iters):
-            g, H = _derivs(f, x, args)
+            g, H = f.gradient_and_hessian(x, args)
             lam = _min_eig(H)
             convex = convex & (lam > 0)
             d = self._direction(g, H)
@@ -158,7 +172,7 @@ class FixedNewton:
         lam = _min_eig(H)
         res = Equilibrium(
             x=x, step=step, min_eig=lam, iterations=jnp.asarray(self.iters),
-            converged=step < self.xtol_last, stable=lam > 0,
+            converged=step < self.xtol_last, stable=lam > 0, method=self.method,
         )
         return self._convex_gate(res, convex)
 
@@ -169,8 +183,10 @@ class Newton:
     xtol: float = 1e-10
     max_step: float = 0.3
     c_armijo: float = 1e-4
+    method = "newton (modified Hessian, Armijo line search)"
 
-    def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+    def minimize(self, f: EnergyLike, x0: Array, args: tuple) -> Equilibrium:
+        f = as_energy(f)
         x0 = jnp.asarray(x0, dtype=float)
 
         def direction(g: Array, H: Array) -> Array:
@@ -186,7 +202,7 @@ class Newton:
 
         def body(s: tuple) -> tuple:
             x, it, _, _ = s
-            g, H = _derivs(f, x, args)
+            g, H = f.gradient_and_hessian(x, args)
             d = _cap(direction(g, H), self.max_step)
             fx = f(x, *args)
             slope = jnp.sum(g * d)
@@ -203,7 +219,7 @@ class Newton:
         x, it, step, _ = jax.lax.while_loop(
             cond, body, (x0, jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(0.0))
         )
-        return _finish(f, x, args, step, it, self.xtol)
+        return _finish(f, x, args, step, it, self.xtol, self.method)
 
 
 @dataclass(frozen=True)
@@ -211,8 +227,10 @@ class LocalNewton:
     max_iter: int = 30
     xtol: float = 1e-10
     max_step: float = 0.05
+    method = "local newton (convex region only)"
 
-    def minimize(self, f: Energy, x0: Array, args: tuple) -> Equilibrium:
+    def minimize(self, f: EnergyLike, x0: Array, args: tuple) -> Equilibrium:
+        f = as_energy(f)
         x0 = jnp.asarray(x0, dtype=float)
 
         def cond(s: tuple) -> Array:
@@ -221,7 +239,7 @@ class LocalNewton:
 
         def body(s: tuple) -> tuple:
             x, it, _, _ = s
-            g, H = _derivs(f, x, args)
+            g, H = f.gradient_and_hessian(x, args)
             ok = _min_eig(H) > 0
             d = -g / H if H.ndim == 0 else -jnp.linalg.solve(H, g)
             d = _cap(d, self.max_step)
@@ -230,11 +248,8 @@ class LocalNewton:
         x, it, step, ok = jax.lax.while_loop(
             cond, body, (x0, jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(True))
         )
-        res = _finish(f, x, args, step, it, self.xtol)
-        good = ok & res.converged & res.stable
-        return Equilibrium(
-            x=res.x, step=res.step, min_eig=res.min_eig, iterations=it, converged=good, stable=res.stable & ok
-        )
+        res = _finish(f, x, args, step, it, self.xtol, self.method)
+        return replace(res, converged=ok & res.converged & res.stable, stable=res.stable & ok)
 
 
 Solver = FixedNewton | Newton | LocalNewton
@@ -246,24 +261,35 @@ def batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
     return jax.lax.map(lambda a: fn(*a), xs, batch_size=batch_size)
 
 
+@partial(jax.jit, static_argnames=("fn", "batch_size"))
+def _jit_batched(fn: Callable[..., Any], xs: tuple, batch_size: int) -> Any:
+    return batched(fn, *xs, batch_size=batch_size)
+
+
 def jit_batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
-    """``batched`` under one cached ``jit`` per (fn, batch_size): the outermost layer of a batched solve.
+    """``batched`` under ``jit``, ``fn`` and ``batch_size`` static: the outermost layer of a batched solve.
+
+    ``fn`` is part of the compilation key (JAX's own bounded cache), so it should be a module-level
+    function or a hashable value that passes every number it needs as an argument; a fresh closure
+    compiles anew on every call.
 
     (Splitting the batch over one XLA CPU device per core with ``pmap`` ran 1.6x faster here, but a
     4-block chain batch of 1024 then hung in XLA; softbot stays on one device until that is understood.)
     """
-    key = (fn, batch_size)
-    if key not in _BATCH_CACHE:
-        _BATCH_CACHE[key] = jax.jit(lambda *a: batched(fn, *a, batch_size=batch_size))
-    return _BATCH_CACHE[key](*xs)
+    return _jit_batched(fn, xs, batch_size)
 
 
-_BATCH_CACHE: dict[tuple[Any, int], Any] = {}
+def minimize(energy: EnergyLike, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:
+    """The equilibrium of ``energy(x, *args)`` nearest ``x0`` that ``solver`` finds. Pure: jit it with
+    ``energy`` and ``solver`` static (``jit_minimize``), or call it inside a jitted function."""
+    return (solver or Newton()).minimize(energy, x0, args)
 
 
-def minimize(f: Energy, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:
-    """The equilibrium of ``f(x, *args)`` nearest ``x0`` that ``solver`` finds."""
-    return (solver or Newton()).minimize(f, x0, args)
+# ``minimize`` compiled once per (energy, solver, shapes of x0 and args): energies and solvers are
+# hashable values, everything numeric is an argument
+jit_minimize = jax.jit(minimize, static_argnames=("energy", "solver"))
+
+PATH_METHOD = "path following (globalised Newton, then local Newton; fold by bisection + extended system)"
 
 
 @dataclass(frozen=True)
@@ -277,10 +303,39 @@ class PathResult:
     iterations: np.ndarray
     lost_at: float | None  # the load at which the branch ends (fold), None if it never ends
     x_at_loss: np.ndarray | None
+    method: str = PATH_METHOD
+    flags: tuple[Flag, ...] = ()
+
+    @property
+    def converged(self) -> np.ndarray:
+        """(K,) a point counts as solved only on the followed branch, so this is ``valid``."""
+        return self.valid
+
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), **json_ready({
+            "s": self.s, "x": self.x, "valid": self.valid, "min_eig": self.min_eig, "iterations": self.iterations,
+            "lost_at": self.lost_at, "x_at_loss": self.x_at_loss,
+        })}
+
+    def to_dataset(self) -> xr.Dataset:
+        """Variables over the load ``s`` (and ``dof`` for a vector x); ``lost_at`` an attribute (NaN: never).
+        Units are those of the energy's variables and load, which the follower does not know."""
+        import xarray as xr
+
+        dims = ("s",) if self.x.ndim == 1 else ("s", "dof")
+        ds = xr.Dataset(
+            {"x": (dims, self.x), "valid": ("s", self.valid), "min_eig": ("s", self.min_eig),
+             "iterations": ("s", self.iterations)},
+            coords={"s": self.s},
+            attrs={**dataset_attrs(self), "lost_at": np.nan if self.lost_at is None else self.lost_at},
+        )
+        for k in (*ds.data_vars, "s"):
+            ds[k].attrs["units"] = ""
+        return ds
 
 
 def follow(
-    f: Callable[..., Array],
+    f: EnergyLike,
     x0: Array,
     s_values: np.ndarray,
     args: tuple = (),
@@ -298,10 +353,13 @@ def follow(
     first = first or Newton()
     local = local or LocalNewton()
     s_values = np.asarray(s_values, dtype=float)
-    solve_first = _jit_solver(f, first)
-    solve_local = _jit_solver(f, local)
 
-    r0 = solve_first(jnp.asarray(x0, dtype=float), s_values[0], args)
+    def solve(solver: Solver, x: Array, s: float) -> Equilibrium:
+        # the load is one more argument of the energy: f(x, s, *args); a strong float64 so that every
+        # load reuses one compilation
+        return jit_minimize(f, x, (jnp.asarray(s, dtype=float), *args), solver)
+
+    r0 = solve(first, jnp.asarray(x0, dtype=float), s_values[0])
     xs, valid, eigs, iters = [], [], [], []
     x_prev = r0.x
     ok0 = bool(r0.converged & r0.stable)
@@ -317,7 +375,7 @@ def follow(
             eigs.append(np.nan)
             iters.append(0)
             continue
-        r = r0 if k == 0 else solve_local(x_prev, s, args)
+        r = r0 if k == 0 else solve(local, x_prev, s)
         if bool(r.converged):
             x_prev = r.x
             xs.append(np.asarray(r.x))
@@ -329,7 +387,7 @@ def follow(
         lo, hi, x_lo = float(s_values[k - 1]), float(s), x_prev
         for _ in range(bisections):
             mid = 0.5 * (lo + hi)
-            rm = solve_local(x_lo, mid, args)
+            rm = solve(local, x_lo, mid)
             if bool(rm.converged):
                 lo, x_lo = mid, rm.x
             else:
@@ -356,36 +414,8 @@ def follow(
     )
 
 
-_JIT_CACHE: dict[tuple[Any, Any], Any] = {}
-
-
-class _PathEnergy:
-    """f(x, s, *args) at a fixed load s, keeping f's registered derivatives."""
-
-    def __init__(self, f: Callable[..., Array], s: Array):
-        self.f, self.s = f, s
-        if f in _DERIVATIVES:
-            d = _DERIVATIVES[f]
-            _DERIVATIVES[self] = lambda x, *a: d(x, self.s, *a)
-
-    def __call__(self, x: Array, *args: Any) -> Array:
-        return self.f(x, self.s, *args)
-
-
-def _jit_solver(f: Callable[..., Array], solver: Solver) -> Callable[..., Equilibrium]:
-    key = (f, solver)
-    if key not in _JIT_CACHE:
-
-        def run(x0: Array, s: Array, args: tuple) -> Equilibrium:
-            fs = _PathEnergy(f, s)
-            return solver.minimize(fs, x0, args)
-
-        _JIT_CACHE[key] = jax.jit(run)
-    return _JIT_CACHE[key]
-
-
 def _refine_fold(
-    f: Callable[..., Array], x: Array, s: float, args: tuple, iters: int = 30
+    f: EnergyLike, x: Array, s: float, args: tuple, iters: int = 30
 ) -> tuple[float | None, np.ndarray]:
     """Newton on the extended system [∇U(x,s); H(x,s) v; v·v − 1] for the fold (x*, s*, v*)."""
     x = jnp.atleast_1d(jnp.asarray(x, dtype=float))

@@ -15,15 +15,21 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from softbot.analyses.equilibrium import LocalNewton, follow, register_derivatives
+from softbot.analyses.equilibrium import LocalNewton, follow, jit_minimize
+from softbot.energy import Energy
 from softbot.models import chain as ch
 from softbot.models.gripper import Gripper, required_force, tip_world
+from softbot.results import Flag, dataset_attrs, header, json_ready
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 
 @dataclass(frozen=True)
@@ -41,22 +47,58 @@ class GraspResult:
     separated: bool
     converged: bool
     method: str
+    flags: tuple[Flag, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), **json_ready({
+            "voltage": self.voltage, "theta": self.theta, "tip": self.tip, "in_contact": self.in_contact,
+            "normal_force": self.normal_force, "tangential_force": self.tangential_force,
+            "touch_voltage": self.touch_voltage, "grasp_force": self.grasp_force,
+            "required_force": self.required_force, "reaches_required": self.reaches_required,
+            "separated": self.separated,
+        })}
+
+    def to_dataset(self) -> xr.Dataset:
+        """Over ``voltage`` (and ``block``, world ``xz``); scalars as attributes (NaN: no touch)."""
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {
+                "theta": (("voltage", "block"), self.theta, {"units": "rad"}),
+                "tip": (("voltage", "xz"), self.tip, {"units": "m"}),
+                "in_contact": ("voltage", self.in_contact, {"units": ""}),
+                "normal_force": ("voltage", self.normal_force, {"units": "N"}),
+                "tangential_force": ("voltage", self.tangential_force, {"units": "N"}),
+            },
+            coords={"voltage": ("voltage", self.voltage, {"units": "V"}), "xz": ("xz", ["x", "z"], {"units": ""})},
+            attrs={
+                **dataset_attrs(self),
+                "touch_voltage": np.nan if self.touch_voltage is None else self.touch_voltage,
+                "grasp_force": self.grasp_force, "required_force": self.required_force,
+                "reaches_required": int(self.reaches_required), "separated": int(self.separated),
+            },
+        )
+        return ds
 
 
-def _finger_energy(theta: Array, v: Array, g_chain: ch.Chain) -> Array:
+def _finger_energy_fn(theta: Array, v: Array, g_chain: ch.Chain) -> Array:
     return ch.energy(theta, v, jnp.asarray(0.0), jnp.zeros(3), g_chain)
 
 
-register_derivatives(
-    _finger_energy, lambda th, v, c: ch.energy_derivatives(th, v, jnp.asarray(0.0), jnp.zeros(3), c)
-)
+def _finger_derivatives(theta: Array, v: Array, g_chain: ch.Chain) -> tuple[Array, Array]:
+    return ch.energy_derivatives(theta, v, jnp.asarray(0.0), jnp.zeros(3), g_chain)
+
+
+# a free finger: the chain's energy with no tip weight and no tip force, U(θ, voltage, finger)
+FINGER_ENERGY = Energy(_finger_energy_fn, derivatives=_finger_derivatives)
+_finger_energy = FINGER_ENERGY  # re-export until merge (studies/gripper_check.py imports it)
 
 
 def _kkt_solver(g: Gripper):
     def residual(z: Array, v: Array, pc: Array) -> Array:
         m = g.finger.phi.shape[0]
         th, lam = z[:m], z[m:]
-        grad = jax.grad(_finger_energy)(th, v, g.finger)
+        grad = jax.grad(FINGER_ENERGY)(th, v, g.finger)
         J = jax.jacfwd(lambda t: tip_world(t, g))(th)
         return jnp.concatenate([grad - J.T @ lam, tip_world(th, g) - pc])
 
@@ -86,7 +128,7 @@ def grasp(g: Gripper, voltages: np.ndarray) -> GraspResult:
     if m < 2:
         raise ValueError("a sticking fingertip needs at least two blocks per finger")
     voltages = np.asarray(voltages, dtype=float)
-    path = follow(_finger_energy, jnp.zeros(m), voltages, (g.finger,))
+    path = follow(FINGER_ENERGY, jnp.zeros(m), voltages, (g.finger,))
     tip_fn = jax.jit(lambda t: tip_world(t, g))
     gaps = np.array([float(tip_fn(jnp.asarray(t))[0]) - g.object_half_width if ok else np.nan
                      for t, ok in zip(path.x, path.valid, strict=True)])
@@ -111,7 +153,10 @@ def grasp(g: Gripper, voltages: np.ndarray) -> GraspResult:
         touch_v = float(voltages[0])
         th_touch = path.x[0]
     elif k_touch is not None:
-        local = jax.jit(lambda x, v: LocalNewton().minimize(lambda t: _finger_energy(t, v, g.finger), x, ()))
+
+        def local(x: Array, v: float) -> Any:
+            return jit_minimize(FINGER_ENERGY, x, (jnp.asarray(v, dtype=float), g.finger), LocalNewton())
+
         lo, hi, th_lo = float(voltages[k_touch - 1]), float(voltages[k_touch]), path.x[k_touch - 1]
         for _ in range(60):
             mid = 0.5 * (lo + hi)
@@ -168,7 +213,7 @@ def auto_base_x(finger: ch.Chain, beta: float, v_max: float, half_width: float) 
     from softbot.models.gripper import finger_frame
 
     m = finger.phi.shape[0]
-    path = follow(_finger_energy, jnp.zeros(m), np.array([0.0, v_max]), (finger,))
+    path = follow(FINGER_ENERGY, jnp.zeros(m), np.array([0.0, v_max]), (finger,))
     if not path.valid.all():
         raise ValueError("the free finger has no stable equilibrium over the voltage range")
     R = finger_frame(beta)

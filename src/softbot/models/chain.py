@@ -4,7 +4,8 @@ The total energy (Eq. 34 with Eqs. 36–38)
 
     U(θ) = Σ_m U_int,m(θ_m, V_m) + Σ_m m_b g (−ĝ·P_cm) + W_load (−ĝ·P_tip) − F·P_tip
 
-is written once; the equilibrium solver takes its gradient and Hessian by autodiff. ``gravity_dir`` ĝ is
+is written once (``energy``); ``ENERGY`` is it as a ``softbot.energy.Energy`` together with its
+structured derivatives (``energy_derivatives``), which is what the solvers are given. ``gravity_dir`` ĝ is
 the direction of gravity in the base frame. The default (0, 0, −1) is the paper's convention
 (U_weight = weight·Z, Eqs. 23–24, 36–37): the chain stands up from its base along +Z. A hanging chain
 (a finger pointing down, as in the gripper) has ĝ = (0, 0, +1).
@@ -16,8 +17,8 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
-from softbot.analyses.equilibrium import register_derivatives
 from softbot.components import dea_block as blk
+from softbot.energy import Energy
 from softbot.models.kinematics import chain_points
 from softbot.pytree import pytree_dataclass
 
@@ -95,4 +96,5 @@ def energy_derivatives(
     return gi + ge, He + jnp.diag(hi)
 
 
-register_derivatives(energy, energy_derivatives)
+# the chain's energy as the solvers take it: U(θ, voltage, load, force, chain), the chain an argument
+ENERGY = Energy(energy, derivatives=energy_derivatives)
