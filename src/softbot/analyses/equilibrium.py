@@ -17,7 +17,7 @@ numbers, everything numeric is in ``args``, so ``minimize`` is pure and jits onc
 
 Every result says how it was obtained: ``method``, ``converged``, ``stable`` (Hessian positive
 definite), ``iterations``, ``step`` (size of the last Newton step) and ``min_eig``; ``Equilibrium`` and
-``PathResult`` are ``softbot.results.Result``\ s.
+``PathResult`` satisfy ``softbot.results.Result``.
 """
 
 from __future__ import annotations
