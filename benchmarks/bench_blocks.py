@@ -4,6 +4,8 @@ Cases (rates in items per second; compile time reported separately):
   single_block_batched   single-block equilibria, batched        vs fsolve point by point
   chain4_single_call     one 4-block chain solve (Newton)         vs fsolve on a NumPy energy
   chain4_batched         4-block chain solves under vmap          vs the same fsolve
+                         (``other_chain_first_call_s``: the first call for another chain of the same
+                         shape, which reuses the compiled solve: a run, not a compile)
   table_84x29x5          the 84-design table at 29 V x 5 loads    vs fsolve over its 12,180 points
 """
 
@@ -95,8 +97,14 @@ def run() -> dict:
     xs.block_until_ready()
     compile_b = time.perf_counter() - t
     dtb = _best(lambda: solve_chains(chain, Vc, Wc)[0].block_until_ready(), 3)
+    # another chain of the same shape is an argument of the same compiled solve: its first call is a run
+    other = make_chain([blk.make_block(dict(zip(("D", "L", "lambda1"), design(i), strict=True)))
+                        for i in (22, 39, 43, 63)], phi=[0.0, 0.5, 0.0, -0.5])
+    t = time.perf_counter()
+    solve_chains(other, Vc, Wc)[0].block_until_ready()
+    first_other = time.perf_counter() - t
     cases.append(_case("chain4_batched", "solves/s", NB / dtb, chain_base, compile_b,
-                       ok_fraction=float(np.mean(np.asarray(oks)))))
+                       ok_fraction=float(np.mean(np.asarray(oks))), other_chain_first_call_s=first_other))
 
     # the look-up table
     volts = np.arange(0, 2.85e3, 100.0)
