@@ -12,6 +12,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     describe_later,
+    print_flags,
     print_json,
     print_table,
 )
@@ -67,10 +68,12 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from softbot.analyses.bending import sweep_block
+    from softbot.analyses.block_envelope import block_flags
     from softbot.components.dea_block import G, make_block
 
     p = make_block(values)
     r = sweep_block(p, voltages, load)
+    flags = block_flags([values], r.voltage, load, r.theta, r.field)
     theta_deg = np.degrees(r.theta)
     out = {
         "model": "single block (Atia et al. 2024, Eqs. 1-29; centreline kinematics Eq. 30-33)",
@@ -87,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         "field_V_per_um": r.field * 1e-6,
         "above_breakdown": r.above_breakdown,
         "slack": r.slack,
+        "flags": flags,
     }
     if args.plot:
         from softbot.interfaces.plots import plot_angle_vs_voltage
@@ -111,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
         title=f"single block, load {load:.4g} N",
     )
     _print_notes(r.instability_voltage, r.above_breakdown, r.slack)
+    print_flags(flags)
     return 0
 
 

@@ -12,6 +12,7 @@ from softbot.interfaces.cli.common import (
     add_output_options,
     add_set_option,
     check_png_path,
+    print_flags,
     print_json,
     print_table,
 )
@@ -49,10 +50,13 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np  # the compute layers, once the input read without them is accepted
 
     from softbot.analyses.bending import sweep_chain
+    from softbot.analyses.block_envelope import block_flags
     from softbot.components.dea_block import G
 
     chain = build_chain(c)
     r = sweep_chain(chain, c.voltages, c.load, c.force)
+    load = c.load if c.force is None else float(np.linalg.norm(c.force))
+    envelope = block_flags(c.values, r.voltage, load, r.theta, r.field)
     label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
     theta_deg = np.degrees(r.theta)
     out = {
@@ -73,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         "field_V_per_um": r.field * 1e-6,
         "above_breakdown": r.above_breakdown,
         "slack": r.slack,
+        "flags": envelope,
     }
     if args.plot:
         from softbot.interfaces.plots import plot_chain
@@ -93,4 +98,5 @@ def run(args: argparse.Namespace) -> int:
         title=f"chain {label} (base to tip)",
     )
     _print_notes(r.instability_voltage, np.asarray(r.above_breakdown.any(axis=1)), np.asarray(r.slack.any(axis=1)))
+    print_flags(envelope)
     return 0

@@ -71,6 +71,12 @@ def print_json(obj: Any) -> None:
     sys.stdout.write(_json_text(obj))
 
 
+def print_flags(flags: Any) -> None:
+    """Each flag of an answer as one line under its table: the model's validity, never left silent."""
+    for f in flags:
+        print(f"flag {f.name}: {f.reason}")
+
+
 def print_result(result: Any, **extra: Any) -> None:
     """``--json``: the result's ``to_json()`` (method, converged, flags first), with ``extra`` keys."""
     print_json({**result.to_json(), **extra})

@@ -11,6 +11,7 @@ from softbot.interfaces.cli.common import (
     add_output_options,
     add_set_option,
     check_png_path,
+    print_flags,
     print_json,
     print_table,
 )
@@ -46,8 +47,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def build_gripper(args: argparse.Namespace) -> tuple[Gripper, np.ndarray]:
-    """The gripper and its voltage ramp from the file (if given) and the flags, which override it."""
+def build_gripper(args: argparse.Namespace) -> tuple[Gripper, np.ndarray, list[dict[str, float]]]:
+    """The gripper, its voltage ramp and its finger's block values from the file (if given) and the
+    flags, which override it."""
     from softbot.robotfile.chain import read_gripper
 
     flags = {"ids": args.ids, "fingers": args.fingers, "object_mass": args.object_mass,
@@ -57,17 +59,20 @@ def build_gripper(args: argparse.Namespace) -> tuple[Gripper, np.ndarray]:
     gi = read_gripper(doc, flags)
     from softbot.studies.chain_outputs import gripper_of  # the compute layers, once the input is accepted
 
-    return gripper_of(gi), gi.finger.voltages
+    return gripper_of(gi), gi.finger.voltages, gi.finger.values
 
 
 def run(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
-    g, voltages = build_gripper(args)
+    g, voltages, blocks = build_gripper(args)
     import numpy as np
 
+    from softbot.analyses.block_envelope import block_flags
     from softbot.analyses.grasp import grasp
+    from softbot.units import G
 
     r = grasp(g, voltages)
+    flags = block_flags(blocks, r.voltage, g.object_mass * G / g.n_fingers, r.theta)
     out = {
         "model": "two-finger grasp (Atia et al. 2024, Section 4.3), sticking fingertip contact",
         "method": r.method,
@@ -87,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         "required_force_N": r.required_force,
         "reaches_required": r.reaches_required,
         "separated": r.separated,
+        "flags": flags,
     }
     if args.plot:
         from softbot.interfaces.plots import plot_grasp
@@ -107,4 +113,5 @@ def run(args: argparse.Namespace) -> int:
           f" mu={g.friction:g}) -> {'holds' if r.reaches_required else 'does NOT hold'}")
     if not r.converged:
         print("warning: some constrained solves did not converge")
+    print_flags(flags)
     return 0

@@ -1,0 +1,48 @@
+"""A bending answer held against the building block's validity envelope (``data/validity/blocks.toml``).
+
+Inputs were refused or passed when they were read (``robotfile.block_inputs.check_values``); what
+is checked here needs the answer too: the rods' bending strain against NiTi's linear and
+superelastic limits, the film field against breakdown, a slack film, and the voltages and loads
+against the ranges the paper's model was calibrated on. One ``Flag`` per bound crossed, at its
+worst point, so a table of angles never leaves the model's validity silently.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from softbot import validity
+from softbot.components import dea_block as blk
+from softbot.components.block_defaults import PAPER_DEFAULTS
+from softbot.results import Flag
+from softbot.robotfile.block_inputs import envelope_inputs
+
+_tension = jax.jit(jax.vmap(blk.net_film_tension, in_axes=(0, 0, None)))
+
+
+def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: float | np.ndarray,
+                theta: np.ndarray, field: np.ndarray | None = None) -> tuple[Flag, ...]:
+    """Flags of one answer: ``blocks`` the SI values of each block (base to tip), ``theta`` (K,) for one
+    block or (K, m) for a chain, ``field`` the film field per point and block (V/m). NaN points (past
+    a fold) are not checked."""
+    v = np.atleast_1d(np.asarray(voltage, dtype=float))
+    th = np.asarray(theta, dtype=float).reshape(len(v), -1)
+    strain = np.concatenate([
+        np.atleast_1d(validity.niti_bending_strain(b["D"], th[:, i], b["L"])) for i, b in enumerate(blocks)
+    ])
+    values: dict[str, object] = {"niti_strain": strain, "voltage": np.asarray(voltage, dtype=float),
+                                 "payload": np.atleast_1d(np.asarray(load, dtype=float))}
+    for q in ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction"):
+        values[q] = np.array([envelope_inputs(b)[q] for b in blocks])
+    if field is not None:
+        values["film_field"] = np.asarray(field, dtype=float)
+        values["breakdown_field"] = float(min({**PAPER_DEFAULTS, **b}["E_breakdown"] for b in blocks))
+    values["film_tension"] = np.concatenate([
+        np.asarray(_tension(jnp.asarray(th[:, i]), jnp.asarray(v), blk.make_block(b)))
+        for i, b in enumerate(blocks)
+    ])
+    return validity.check("blocks", values)
