@@ -76,7 +76,8 @@ def envelope_inputs(values: dict[str, float]) -> dict[str, float]:
     return {
         "rod_diameter": v["D"], "cap_bore": validity.cap_bore(v["d_cap"], v["h"]), "free_length": v["L"],
         "film_thickness": v["t0"], "block_mass": v["block_mass"], "lambda1": v["lambda1"], "lambda2": lam2,
-        "slenderness": validity.slenderness(v["L"], v["D"]), "cap_fraction": validity.cap_fraction(v["L"], v["L_rigid"]),
+        "slenderness": validity.slenderness(v["L"], v["D"]),
+        "cap_fraction": validity.cap_fraction(v["L"], v["L_rigid"]),
     }
 
 
