@@ -174,12 +174,12 @@ def test_rest_without_drive_and_the_coercive_field_flag(doc, stickslip):
     assert abs(g0.speed) < 1e-9 and np.all(g0.flight_fraction == 0)
     assert not g0.flags
     # the flat 30 deg legs splay under the robot's own weight beyond the forward friction: flagged
-    assert [f["name"] for f in gait.walk(stickslip, 240.0, 0.0).flags] == ["stance_slips"]
+    assert [f.name for f in gait.walk(stickslip, 240.0, 0.0).flags] == ["stance_slips"]
     g = gait.walk(stickslip, 240.0, 300.0, cycles=6, measure_cycles=2)
-    flag = [f for f in g.flags if f["name"] == "above_coercive_field"]
-    assert flag and flag[0]["value"] == pytest.approx(300.0 / 0.2e-3) and "depolarises" in flag[0]["reason"]
+    flag = [f for f in g.flags if f.name == "above_coercive_field"]
+    assert flag and flag[0].value == pytest.approx(300.0 / 0.2e-3) and "depolarises" in flag[0].reason
     g1 = gait.walk(stickslip, 240.0, 190.0, cycles=6, measure_cycles=2)
-    assert not [f for f in g1.flags if f["name"] == "above_coercive_field"]  # 0.95 kV/mm: inside
+    assert not [f for f in g1.flags if f.name == "above_coercive_field"]  # 0.95 kV/mm: inside
 
 
 def _with_mu(robot, mu):

@@ -36,6 +36,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softbot import validity
 from softbot.analyses import walking as wk
 from softbot.analyses.modal_reduction import ReducedFrame, reduce
 from softbot.errors import InputError
@@ -46,15 +47,6 @@ from softbot.units import G
 
 if TYPE_CHECKING:
     import xarray as xr
-
-
-@dataclass(frozen=True)
-class GaitFlag(Flag):
-    """A ``Flag`` that also reads as the mapping the gait's flags were (``f["name"]``), for the readers
-    not yet moved to ``f.name`` (studies/walking.py, tests/test_crawler_walk.py): until the merge."""
-
-    def __getitem__(self, key: str) -> Any:
-        return self.as_dict()[key]
 
 
 @dataclass(frozen=True)
@@ -81,7 +73,7 @@ class Gait:
     contact_residual: float
     steps_per_cycle: int
     n_modes: int
-    flags: tuple[GaitFlag, ...] = ()
+    flags: tuple[Flag, ...] = ()
     trajectories: dict[str, Any] | None = field(default=None, repr=False)
     method: str = "softbot.analyses.walking (Moreau-Jean, modal reduction of the free frame)"
 
@@ -521,7 +513,7 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
     e_res = (de - work + losses) / work if abs(work) > 0 else 0.0
     flags = list(_flags(p, f, a, solver))
     if not steady:
-        flags.append(GaitFlag("not_steady", math.nan, math.nan,
+        flags.append(Flag("not_steady", math.nan, math.nan,
                               "the step per cycle still changes between the two halves of the measured "
                               "cycles: run more cycles"))
     traj = None
@@ -545,31 +537,27 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
     )
 
 
-def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[GaitFlag]:
-    out = []
+def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[Flag]:
+    """The walk held against its envelopes (data/validity/piezo.toml, frame.toml), and the stance."""
+    out: list[Flag] = []
     patch = p.robot.patch
     if patch is not None:
-        field_ = abs(a) / patch["thickness"]
-        if field_ > patch["coercive_field"]:
-            out.append(GaitFlag(
-                "above_coercive_field", field_, patch["coercive_field"],
-                f"drive field {field_ / 1e6:.3g} kV/mm exceeds the coercive field of {patch['material']} "
-                f"({patch['coercive_field'] / 1e6:.3g} kV/mm): the reversed half-wave depolarises the patch; "
-                "the linear piezo law does not hold",
-            ))
+        out += validity.check("piezo", {
+            "piezo_voltage": abs(a), "piezo_field": validity.piezo_field(a, patch["thickness"]),
+            "coercive_field": patch["coercive_field"],
+        })
     if not p.hold_ok:
-        out.append(GaitFlag("stance_slips", math.nan, math.nan,
-                            "under its own weight a foot needs more than its static friction to hold: the stance "
-                            "starts where it has slipped to its friction limit (it creeps under any vibration)"))
+        out.append(Flag("stance_slips", math.nan, math.nan,
+                        "under its own weight a foot needs more than its static friction to hold: the stance "
+                        "starts where it has slipped to its friction limit (it creeps under any vibration)"))
+    steps: dict[str, float] = {}
+    if p.reduced.full_omega.size:
+        steps["mode_step"] = float(validity.step_ratio(np.max(p.reduced.full_omega), f, solver.steps_per_cycle))
     if p.robot.settings.contact == "compliant":
         G_nn = 1.0 / np.einsum("ij,ij->i", p.Wn, p.Wn)
         w_c = np.sqrt(p.robot.contact_stiffness / G_nn)
-        h = 1.0 / f / solver.steps_per_cycle
-        if np.max(w_c) * h > 0.5:
-            out.append(GaitFlag("contact_unresolved", float(np.max(w_c) * h), 0.5,
-                                "the compliant contact's period is not resolved by the time step: "
-                                "raise steps_per_cycle"))
-    return out
+        steps["contact_step"] = float(validity.step_ratio(np.max(w_c), f, solver.steps_per_cycle))
+    return out + list(validity.check("frame", steps))
 
 
 def natural_frequencies_hz(p: Prepared) -> np.ndarray:

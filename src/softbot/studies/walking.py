@@ -31,7 +31,7 @@ def outputs_of(g: gait.Gait) -> dict[str, float | bool]:
         "flight_height_um": 1e6 * g.flight_height,
         "jumping": g.jumping,
         "steady": g.steady,
-        "above_coercive_field": any(f["name"] == "above_coercive_field" for f in g.flags),
+        "above_coercive_field": any(f.name == "above_coercive_field" for f in g.flags),
     }
 
 
