@@ -90,10 +90,12 @@ __version__ = "0.1.0"
 # imports neither JAX nor pint; ``from softbot.analyses.modes import modes`` works as well.
 _LAZY: dict[str, str] = {
     # robot files (TOML documents with units)
-    "load_robot_file": "softbot.robots",
-    "with_values": "softbot.robots",
-    "load_frame_robot": "softbot.models.frame_robot:load",
-    "load_walking_robot": "softbot.studies.walking:load",
+    "load_robot_file": "softbot.robotfile.document",
+    "with_values": "softbot.robotfile.document",
+    "load_frame_robot": "softbot.robotfile.frame_robot:load",
+    "load_walking_robot": "softbot.robotfile.walker:load_walking_robot",
+    "read_chain": "softbot.robotfile.chain",
+    "build_chain": "softbot.robotfile.chain",
     # models
     "FrameBuilder": "softbot.models.frame",
     "FrameModel": "softbot.models.frame",
@@ -105,8 +107,10 @@ _LAZY: dict[str, str] = {
     "design": "softbot.models.designs",
     "Gripper": "softbot.models.gripper",
     "make_finger": "softbot.models.gripper",
+    "Energy": "softbot.energy",
     # analyses
     "modes": "softbot.analyses.modes",
+    "response": "softbot.analyses.frame_response",
     "static": "softbot.analyses.harmonic",
     "frequency_response": "softbot.analyses.harmonic",
     "locomotion": "softbot.analyses.harmonic",
@@ -129,6 +133,8 @@ _LAZY: dict[str, str] = {
     "Result": "softbot.results",
     "Flag": "softbot.results",
     "dumps": "softbot.results",
+    # the validity envelope (data/validity/*.toml)
+    "check_validity": "softbot.validity:check",
 }
 
 __all__ = ["InputError", "parse_quantity", "to_si", "__version__", *_LAZY]
