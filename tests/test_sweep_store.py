@@ -11,8 +11,8 @@ from softbot.interfaces.sweep_store import Chunk, SweepStore
 
 def _chunk(points: list[int]) -> Chunk:
     p = np.asarray(points)
-    return Chunk(p, {"f1_hz": p * 1.5, "ok": (p % 2).astype(float)}, p == 3,
-                 np.array(["boom" if i == 3 else "" for i in points], dtype=object))
+    return Chunk(p, {"f1_hz": p * 1.5, "ok": (p % 2).astype(float), "curve": np.outer(p, [1.0, 2.0, 3.0])},
+                 p == 3, np.array(["boom" if i == 3 else "" for i in points], dtype=object), frozenset({"ok"}))
 
 
 def test_chunks_gather_in_point_order(tmp_path):
@@ -20,8 +20,10 @@ def test_chunks_gather_in_point_order(tmp_path):
     s.write(_chunk([4, 5]))
     s.write(_chunk([0, 1, 2, 3]))
     assert s.done() == {0, 1, 2, 3, 4, 5}
-    g = s.gather(6, ["f1_hz", "ok"])
+    g = s.gather(6)
     np.testing.assert_array_equal(g.outputs["f1_hz"], np.arange(6) * 1.5)
+    np.testing.assert_array_equal(g.outputs["curve"], np.outer(np.arange(6), [1.0, 2.0, 3.0]))
+    assert g.bools == {"ok"} and list(g.outputs) == ["f1_hz", "ok", "curve"]
     assert g.failed.tolist() == [False, False, False, True, False, False]
     assert g.reasons[3] == "boom" and g.reasons[0] == ""
 
@@ -30,10 +32,10 @@ def test_missing_or_duplicate_points_are_an_error(tmp_path):
     s = SweepStore.open(tmp_path / "out.csv", {"a": 1}, resume=False)
     s.write(_chunk([0, 1]))
     with pytest.raises(RuntimeError, match="missing or kept twice"):
-        s.gather(3, ["f1_hz"])
+        s.gather(3)
     s.write(_chunk([1, 2]))
     with pytest.raises(RuntimeError, match="missing or kept twice"):
-        s.gather(3, ["f1_hz"])
+        s.gather(3)
 
 
 def test_resume_rules(tmp_path):

@@ -34,9 +34,10 @@ def spec_digest(spec: dict[str, Any]) -> str:
 @dataclass
 class Chunk:
     points: np.ndarray  # flat indices into the sweep's grid
-    outputs: dict[str, np.ndarray]  # float per point (NaN where failed)
+    outputs: dict[str, np.ndarray]  # (n, ...) floats per point (NaN where failed); a curve output has more axes
     failed: np.ndarray  # bool per point
     reasons: np.ndarray  # str per point ("" where fine)
+    bools: frozenset[str] = frozenset()  # outputs that are booleans (kept as 0/1)
 
 
 class SweepStore:
@@ -81,9 +82,12 @@ class SweepStore:
         for path in self._files():
             with xr.open_dataset(path, engine="scipy") as ds:
                 ds = ds.load()
-            outputs = {k: np.asarray(ds[k].values, dtype=float) for k in ds.data_vars if k not in ("failed", "reason")}
+            names = json.loads(ds.attrs["outputs"])  # NetCDF keeps no order of its variables
+            outputs = {k: np.asarray(ds[k].values, dtype=float) for k in names}
+            bools = frozenset(k for k in names if ds[k].attrs.get("kind") == "bool")
             yield Chunk(np.asarray(ds["point"].values, dtype=np.int64), outputs,
-                        np.asarray(ds["failed"].values, dtype=bool), np.asarray(ds["reason"].values, dtype=str))
+                        np.asarray(ds["failed"].values, dtype=bool), np.asarray(ds["reason"].values, dtype=str),
+                        bools)
 
     def done(self) -> set[int]:
         """Flat indices of the points a finished chunk holds."""
@@ -94,10 +98,14 @@ class SweepStore:
         import xarray as xr
 
         pts = np.asarray(chunk.points, dtype=np.int64)
-        data: dict[str, Any] = {k: ("point", np.asarray(v, dtype=float)) for k, v in chunk.outputs.items()}
+        data: dict[str, Any] = {}
+        for k, v in chunk.outputs.items():
+            a = np.asarray(v, dtype=float)
+            dims = ("point", *(f"{k}_axis{j}" for j in range(1, a.ndim)))
+            data[k] = (dims, a, {"kind": "bool"} if k in chunk.bools else {})
         data["failed"] = ("point", np.asarray(chunk.failed, dtype=np.int8))
         data["reason"] = ("point", np.asarray(chunk.reasons, dtype=str))
-        ds = xr.Dataset(data, coords={"point": pts})
+        ds = xr.Dataset(data, coords={"point": pts}, attrs={"outputs": json.dumps(list(chunk.outputs))})
         name = f"chunk-{int(pts[0]) if pts.size else 0:09d}-{pts.size}.nc"
         try:
             atomic_write(self.folder / name, lambda f: f.write(ds.to_netcdf(engine="scipy")))
@@ -105,25 +113,28 @@ class SweepStore:
             raise InputError("--out", f"cannot keep finished points in {str(self.folder)!r}: "
                                       f"{exc.strerror or exc}") from None
 
-    def gather(self, n_points: int, names: Iterable[str]) -> Chunk:
-        """Every kept point in point order; raises if a point is missing or kept twice."""
-        names = list(names)
-        outputs = {k: np.full(n_points, np.nan) for k in names}
+    def gather(self, n_points: int) -> Chunk:
+        """Every kept point in point order (outputs in the order first met); raises if a point is missing
+        or kept twice."""
+        outputs: dict[str, np.ndarray] = {}
+        bools: set[str] = set()
         failed = np.zeros(n_points, dtype=bool)
         reasons = np.full(n_points, "", dtype=object)
         seen = np.zeros(n_points, dtype=np.int64)
-        for c in self.chunks():
+        for c in sorted(self.chunks(), key=lambda c: int(c.points[0]) if c.points.size else -1):
             seen[c.points] += 1
-            for k in names:
-                if k in c.outputs:
-                    outputs[k][c.points] = c.outputs[k]
+            for k, v in c.outputs.items():
+                if k not in outputs:
+                    outputs[k] = np.full((n_points, *v.shape[1:]), np.nan)
+                outputs[k][c.points] = v
+            bools |= c.bools
             failed[c.points] = c.failed
             reasons[c.points] = c.reasons
         if np.any(seen != 1):
             bad = np.nonzero(seen != 1)[0]
             raise RuntimeError(f"sweep store {self.folder}: {bad.size} points missing or kept twice "
                                f"(first {int(bad[0])})")
-        return Chunk(np.arange(n_points), outputs, failed, reasons)
+        return Chunk(np.arange(n_points), outputs, failed, reasons, frozenset(bools))
 
     def remove(self) -> None:
         shutil.rmtree(self.folder, ignore_errors=True)
