@@ -1,11 +1,24 @@
-"""A general N-D parameter sweep over any numeric field of any robot file.
+"""The one N-D sweep: any robot document, any fields, one evaluator of the outputs.
 
-Written against the robots.py contract only: ``load_robot_file``, ``with_values`` (set fields by
-dotted or unique name, values keep their units as strings) and ``kind_module(doc).sweep_outputs``.
-Each axis is ``name=start:stop:step`` or ``name=a,b,c``, with a unit where the field has one
-(``leg_length=40:70:10mm``, ``leg_angle=30,45,60,75deg``, ``cycles=10,20``). The result is an
-``xarray.Dataset`` with one coordinate per axis (in the unit the user typed) and one variable per
-output, plus ``failed`` and ``reason``: a point whose model raises records why and the rest runs.
+Written against the robots.py contract only: ``with_values`` (set fields by dotted or unique name,
+values keep their units as strings), ``resolve_name`` and ``kind_module(doc)``. An axis is
+``name=start:stop:step`` or ``name=a,b,c`` with a unit where the field has one
+(``leg_length=40:70:10mm``, ``leg_angle=30,45,60,75deg``, ``cycles=10,20``), a list of words for a
+word field (``word_axis``: ``drive.waveform = sine, square``) or SI values (``si_axis``).
+
+What a point records comes from an evaluator (``Outputs``): by default the robot kind's
+``sweep_outputs`` (``KindOutputs``, with ``--peak-over``'s inner search batched where the kind
+provides ``batched_points``). An evaluator may also provide
+
+* ``batch(doc, axes, points)`` -> ``{point index: outputs or the exception it raised}`` for the
+  points it can evaluate together (e.g. one vmap); the others are run point by point;
+* ``grid(doc, axes)`` -> ``Grid``: the whole grid at once (the look-up table's batched solver).
+
+So the payload sweep (an axis over ``payload`` with the frame's modes), the speed sweep (payload x
+waveform, the drive frequency as the inner axis of the frame's response) and the look-up table (design
+ID x voltage x load of the block model) are axis specifications of this sweep. A point whose model
+raises records why (``failed``, ``reason``) and the rest runs. The result is a ``SweepResult``
+(``softbot.results.Result``); writing it to files is ``softbot.interfaces.writers``' job.
 """
 
 from __future__ import annotations
@@ -15,11 +28,12 @@ import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from softbot.errors import InputError
+from softbot.results import Flag, dataset_attrs, header
 from softbot.robots import kind_module, resolve_name, with_values
 from softbot.units import Q_, SI_UNITS, parse_range, ureg
 
@@ -33,6 +47,31 @@ class Axis:
     values: np.ndarray  # in ``unit``
     unit: str  # "" for plain numbers
     texts: tuple[Any, ...]  # what is written into the document for each value
+
+    def label(self, i: int) -> Any:
+        """Value ``i`` as JSON and the CLI show it: a float, or the word of a word axis."""
+        v = self.values[i]
+        return str(v) if isinstance(v, str) else float(v)
+
+
+def si_axis(doc: dict[str, Any], name: str, si_values: Any, unit: str) -> Axis:
+    """An axis over field ``name`` from SI values, shown in ``unit`` (a program's way to build one)."""
+    path = resolve_name(doc, name)
+    si = np.asarray(si_values, dtype=float)
+    dim = _dimension_of(unit, name)
+    factor = float(Q_(1.0, unit).to(SI_UNITS[dim]).magnitude)
+    values = si.copy() if factor == 1.0 else np.array([float(f"{v:.12g}") for v in si / factor])
+    texts = tuple(f"{v!r} {SI_UNITS[dim]}" for v in si.tolist())
+    return Axis(name=name, path=path, values=values, unit=f"{ureg.Unit(unit):~}", texts=texts)
+
+
+def word_axis(doc: dict[str, Any], name: str, words: Any) -> Axis:
+    """An axis over a word field (``drive.waveform``: sine, square), named by its last part."""
+    path = resolve_name(doc, name)
+    if not isinstance(_get(doc, path), str):
+        raise InputError(name, f"field {path} is not a word")
+    ws = tuple(str(w) for w in words)
+    return Axis(name=name.rsplit(".", 1)[-1], path=path, values=np.array(ws, dtype=object), unit="", texts=ws)
 
 
 def _dimension_of(unit: str, field: str) -> str:
@@ -108,8 +147,11 @@ def _get(doc: dict[str, Any], path: str) -> Any:
     return node
 
 
+
 @dataclass
 class SweepResult:
+    """Outputs on the grid of ``axes`` (trailing ``inner`` dimension for an evaluator's curves)."""
+
     axes: list[Axis]
     outputs: dict[str, np.ndarray]  # float arrays (NaN where failed); bools as 0/1
     bool_outputs: set[str]
@@ -118,62 +160,100 @@ class SweepResult:
     robot: str
     units: dict[str, str] = field(default_factory=dict)  # outputs whose unit the name does not say
     peak: Axis | None = None  # the inner axis searched for the peak, if any
+    inner: Axis | None = None  # the inner axis an output curve runs along, if any
+    method: str = "each point evaluated by the robot kind's sweep_outputs"
+    flags: tuple[Flag, ...] = ()
+    attrs: dict[str, Any] = field(default_factory=dict)  # what the evaluator adds (NetCDF-safe values)
+
+    @property
+    def converged(self) -> np.ndarray:
+        return ~self.failed
+
+    def unit(self, name: str) -> str:
+        return self.units.get(name, _unit_of(name))
+
+    def dims(self, name: str) -> list[str]:
+        dims = [a.name for a in self.axes]
+        extra = self.outputs[name].ndim - len(dims)
+        return dims + ([self.inner.name] if extra and self.inner is not None else [])
 
     def to_dataset(self) -> Any:
         import xarray as xr
 
         dims = [a.name for a in self.axes]
-        coords = {a.name: (a.name, a.values, {"units": a.unit, "field": a.path}) for a in self.axes}
+        axes = self.axes + ([self.inner] if self.inner is not None else [])
+        coords = {a.name: (a.name, a.values.astype(str) if a.values.dtype == object else a.values,
+                           {"units": a.unit, "field": a.path}) for a in axes}
         data: dict[str, Any] = {}
         for k, v in self.outputs.items():
-            attrs = {"units": self.units.get(k, _unit_of(k))}
+            attrs = {"units": self.unit(k)}
             if k in self.bool_outputs:
                 attrs["kind"] = "boolean stored as 0/1, NaN where the point failed"
-            data[k] = (dims, v, attrs)
+            data[k] = (self.dims(k), v, attrs)
         data["failed"] = (dims, self.failed.astype(np.int8), {"kind": "1 where the model raised; see reason"})
         data["reason"] = (dims, self.reasons.astype(str))
-        attrs = {"robot": self.robot, "softbot": "sweep"}
+        attrs = {"robot": self.robot, "softbot": "sweep", **dataset_attrs(self), **self.attrs}
         if self.peak is not None:
             pk = self.peak
             attrs["peak_over"] = f"{pk.path} = {pk.values[0]:g}..{pk.values[-1]:g} {pk.unit}"
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
-    def as_json(self) -> dict[str, Any]:
+    def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
+            **header(self),
             "robot": self.robot,
-            "axes": {a.name: a.values.tolist() for a in self.axes},
+            "axes": {a.name: [a.label(i) for i in range(len(a.values))] for a in self.axes},
             "units": {a.name: a.unit for a in self.axes},
         }
+        if self.inner is not None:
+            out["inner"] = {self.inner.name: self.inner.values.tolist(), "unit": self.inner.unit}
         for k, v in self.outputs.items():
             isbool = k in self.bool_outputs
-            out[k] = _nested(np.array(
+            out[k] = np.array(
                 [None if math.isnan(x) else (bool(x > 0.5) if isbool else float(x)) for x in v.ravel()],
                 dtype=object,
-            ).reshape(v.shape))
+            ).reshape(v.shape).tolist()
         out["failed"] = self.failed.tolist()
         out["reason"] = self.reasons.tolist()
         out["failures"] = [
-            {"point": {a.name: float(a.values[i]) for a, i in zip(self.axes, idx, strict=True)},
+            {"point": {a.name: a.label(i) for a, i in zip(self.axes, idx, strict=True)},
              "reason": str(self.reasons[idx])}
             for idx in zip(*np.nonzero(self.failed), strict=True)
         ]
-        return out
-
-
-def _nested(arr: np.ndarray) -> Any:
-    return np.asarray(arr, dtype=object).tolist()
+        return {**out, **self.attrs}
 
 
 def _unit_of(name: str) -> str:
-    for suffix, unit in (("_mm_s", "mm/s"), ("_um", "um"), ("_hz", "Hz"), ("_mm", "mm"), ("_v", "V"),
-                         ("_deg", "deg"), ("_g", "g"), ("_n", "N")):
+    for suffix, unit in (("_mm_s", "mm/s"), ("_m_s", "m/s"), ("_um", "um"), ("_hz", "Hz"), ("_mm", "mm"),
+                         ("_v", "V"), ("_deg", "deg"), ("_g", "g"), ("_n", "N"), ("_m", "m")):
         if name.endswith(suffix):
             return unit
     return ""
 
 
-def _si(a: Axis) -> np.ndarray:
+def si_values(a: Axis) -> np.ndarray:
+    """The SI values an axis writes into the document."""
     return np.array([float(str(t).split()[0]) if isinstance(t, str) else float(t) for t in a.texts])
+
+
+class Outputs(Protocol):
+    """What a point records: ``point(doc)`` -> outputs (scalars, or arrays along the inner axis).
+    Optional members ``batch`` and ``grid`` (see the module docstring) are found by ``hasattr``."""
+
+    method: str
+
+    def point(self, doc: dict[str, Any]) -> dict[str, Any]: ...
+
+
+@dataclass(frozen=True)
+class Grid:
+    """An evaluator's whole-grid answer: every output with the grid's shape."""
+
+    outputs: dict[str, np.ndarray]
+    bool_outputs: set[str]
+    units: dict[str, str]
+    attrs: dict[str, Any]
+    flags: tuple[Flag, ...] = ()
 
 
 def peak_point(module: Any, doc: dict[str, Any], peak: Axis, peak_of: str,
@@ -181,7 +261,7 @@ def peak_point(module: Any, doc: dict[str, Any], peak: Axis, peak_of: str,
     """Outputs at the inner-axis value where ``peak_of`` is largest, plus ``peak_<axis>`` (in the
     axis' unit) and ``peak_at_edge`` (the peak sits at an end of the searched range)."""
     if outs is None and hasattr(module, "batched_outputs"):
-        outs = module.batched_outputs(doc, peak.path, _si(peak))
+        outs = module.batched_outputs(doc, peak.path, si_values(peak))
     elif outs is None:
         outs = [module.sweep_outputs(with_values(doc, {peak.path: t})) for t in peak.texts]
     vals = np.array([float(o.get(peak_of, np.nan)) for o in outs])
@@ -199,23 +279,48 @@ BATCH_DESIGNS = 8  # at most this many designs evaluated together (x the inner a
 BATCH_POINTS = 256  # ... and at most this many inner evaluations per batch (gait.BATCH: no padded half batch)
 
 
-def _batched_inner(module: Any, doc: dict[str, Any], axes: list[Axis], points: list[tuple[int, ...]],
-                   peak: Axis) -> dict[tuple[int, ...], Any]:
-    """Inner-axis outputs of all points, in batches of designs where the robot kind can (one vmap
-    over designs x inner values); a batch that fails is left to the point-by-point path."""
-    if not hasattr(module, "batched_points"):
-        return {}
-    out: dict[tuple[int, ...], Any] = {}
-    per = max(1, min(BATCH_DESIGNS, BATCH_POINTS // max(len(peak.values), 1)))
-    for start in range(0, len(points), per):
-        chunk = points[start:start + per]
-        docs = [with_values(doc, {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}) for idx in chunk]
-        try:
-            res = module.batched_points(docs, peak.path, _si(peak))
-        except Exception:
-            continue  # each point is then run (and its failure recorded) on its own
-        out.update(dict(zip(chunk, res, strict=True)))
-    return out
+@dataclass(frozen=True)
+class KindOutputs:
+    """The robot kind's outputs; with ``peak``, each point's outputs at its own peak of ``peak_of``
+    over the inner axis, batched over designs x inner values where the kind can (one vmap)."""
+
+    module: Any
+    peak: Axis | None = None
+    peak_of: str = "speed_mm_s"
+    method: str = "each point evaluated by the robot kind's sweep_outputs"
+
+    def point(self, doc: dict[str, Any]) -> dict[str, Any]:
+        if self.peak is None:
+            return dict(self.module.sweep_outputs(doc))
+        return peak_point(self.module, doc, self.peak, self.peak_of)
+
+    def batch(self, doc: dict[str, Any], axes: list[Axis],
+              points: list[tuple[int, ...]]) -> dict[tuple[int, ...], Any]:
+        """A batch that fails is left to the point-by-point path."""
+        pk = self.peak
+        if pk is None or not hasattr(self.module, "batched_points"):
+            return {}
+        out: dict[tuple[int, ...], Any] = {}
+        per = max(1, min(BATCH_DESIGNS, BATCH_POINTS // max(len(pk.values), 1)))
+        for start in range(0, len(points), per):
+            chunk = points[start:start + per]
+            docs = [with_values(doc, {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}) for idx in chunk]
+            try:
+                res = self.module.batched_points(docs, pk.path, si_values(pk))
+            except Exception:
+                continue  # each point is then run (and its failure recorded) on its own
+            for idx, d, outs in zip(chunk, docs, res, strict=True):
+                if isinstance(outs, Exception):
+                    out[idx] = outs
+                    continue
+                try:
+                    out[idx] = peak_point(self.module, d, pk, self.peak_of, outs)
+                except Exception as exc:
+                    out[idx] = exc
+        return out
+
+
+MAX_POINTS = 100_000  # point by point; an evaluator's whole-grid path has its own cost
 
 
 def run_sweep(
@@ -224,34 +329,40 @@ def run_sweep(
     progress: Callable[[int, int], None] | None = None,
     peak: Axis | None = None,
     peak_of: str = "speed_mm_s",
+    outputs: Outputs | None = None,
+    inner: Axis | None = None,
 ) -> SweepResult:
+    """Every point of the grid of ``axes`` through ``outputs`` (default: the robot kind's)."""
     shape = tuple(len(a.values) for a in axes)
     n = int(math.prod(shape))
     if n == 0:
         raise InputError("--over", "the sweep has no points")
-    if n > 100_000:
-        raise InputError("--over", f"{n} points; at most 100000 are allowed")
-    paths = [a.path for a in axes]
-    if peak is not None:
-        paths.append(peak.path)
+    paths = [a.path for a in axes] + [x.path for x in (peak, inner) if x is not None]
     if len(set(paths)) != len(paths):
         raise InputError("--over", "the same field appears on two axes")
-    module = kind_module(doc)
+    ev: Any = outputs if outputs is not None else KindOutputs(kind_module(doc), peak, peak_of)
+    robot = str(doc.get("name", doc.get("__file__", "robot")))
+    units = {f"peak_{peak.name}": peak.unit} if peak is not None else {}
+    if hasattr(ev, "grid"):
+        g = ev.grid(doc, axes)
+        return SweepResult(axes=axes, outputs=g.outputs, bool_outputs=g.bool_outputs,
+                           failed=np.zeros(shape, bool), reasons=np.full(shape, "", dtype=object), robot=robot,
+                           units={**units, **g.units}, peak=peak, inner=inner, method=ev.method, flags=g.flags,
+                           attrs=g.attrs)
+    if n > MAX_POINTS:
+        raise InputError("--over", f"{n} points; at most {MAX_POINTS} are allowed")
     results: dict[tuple[int, ...], dict[str, Any]] = {}
     failed = np.zeros(shape, bool)
     reasons = np.full(shape, "", dtype=object)
     points = list(itertools.product(*(range(s) for s in shape)))
-    inner = _batched_inner(module, doc, axes, points, peak) if peak is not None else {}
+    batched = ev.batch(doc, axes, points) if hasattr(ev, "batch") else {}
     for count, idx in enumerate(points):
-        values = {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}
         try:
-            point = with_values(doc, values)
-            if peak is not None:
-                if isinstance(inner.get(idx), Exception):
-                    raise inner[idx]
-                out = peak_point(module, point, peak, peak_of, inner.get(idx))
-            else:
-                out = module.sweep_outputs(point)
+            out = batched.get(idx)
+            if isinstance(out, Exception):
+                raise out
+            if out is None:
+                out = ev.point(with_values(doc, {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}))
             bad = [k for k, v in out.items() if isinstance(v, float) and not math.isfinite(v)]
             if bad:
                 raise RuntimeError(f"non-finite output {', '.join(bad)}")
@@ -266,91 +377,13 @@ def run_sweep(
     for out in results.values():
         names.extend(k for k in out if k not in names)
     bools = {k for out in results.values() for k, v in out.items() if isinstance(v, bool | np.bool_)}
-    outputs = {k: np.full(shape, np.nan) for k in names}
+    grid: dict[str, np.ndarray] = {}
     for idx, out in results.items():
         for k, v in out.items():
-            outputs[k][idx] = float(v)
+            if k not in grid:
+                grid[k] = np.full(shape + np.shape(v), np.nan)
+            grid[k][idx] = np.asarray(v, dtype=float)
     return SweepResult(
-        axes=axes, outputs=outputs, bool_outputs=bools, failed=failed, reasons=reasons,
-        robot=str(doc.get("name", doc.get("__file__", "robot"))),
-        units={f"peak_{peak.name}": peak.unit} if peak is not None else {}, peak=peak,
+        axes=axes, outputs={k: grid[k] for k in names}, bool_outputs=bools, failed=failed, reasons=reasons,
+        robot=robot, units=units, peak=peak, inner=inner, method=ev.method,
     )
-
-
-def plot_sweep(result: SweepResult, path: str, output: str | None = None) -> None:
-    """Lines of the first axis, one per value of the second; further axes at their first value."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from softbot.interfaces.files import atomic_savefig
-
-    candidates = [k for k in result.outputs if k not in result.bool_outputs]
-    names = [output] if output else candidates[:2] or list(result.outputs)[:1]
-    if not names:
-        names = []
-    fig, axs = plt.subplots(1, max(len(names), 1), figsize=(6 * max(len(names), 1), 4.2), squeeze=False)
-    a0 = result.axes[0]
-    for ax, name in zip(axs[0], names, strict=False):
-        data = result.outputs[name]
-        nd = len(result.axes)
-        sel = (slice(None),) + ((slice(None),) if nd > 1 else ()) + (0,) * max(nd - 2, 0)
-        d = data[sel]
-        if len(result.axes) == 1:
-            ax.plot(a0.values, d, "o-")
-        else:
-            a1 = result.axes[1]
-            for j, v in enumerate(a1.values):
-                ax.plot(a0.values, d[:, j], "o-", label=f"{a1.name} = {v:g} {a1.unit}")
-            ax.legend(fontsize=8)
-        fails = result.failed[sel]
-        if np.any(fails):
-            xs = a0.values[np.nonzero(fails)[0]]
-            ax.plot(xs, np.zeros_like(xs), "rx", label="failed")
-        ax.set_xlabel(f"{a0.name} [{a0.unit}]" if a0.unit else a0.name)
-        unit = result.units.get(name, _unit_of(name))
-        ax.set_ylabel(f"{name} [{unit}]" if unit else name)
-        ax.grid(alpha=0.3)
-    if len(result.axes) > 2:
-        fixed = ", ".join(f"{a.name} = {a.values[0]:g} {a.unit}" for a in result.axes[2:])
-        fig.suptitle(f"{result.robot} ({fixed})", fontsize=10)
-    else:
-        fig.suptitle(result.robot, fontsize=10)
-    fig.tight_layout()
-    atomic_savefig(fig, path)
-    plt.close(fig)
-
-
-def write_csv(result: SweepResult, path: str) -> None:
-    from softbot.interfaces.files import atomic_write_text
-
-    if len(result.axes) != 1:
-        raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
-    a = result.axes[0]
-    cols = list(result.outputs)
-    head = [f"{a.name} [{a.unit}]" if a.unit else a.name]
-    units = {k: result.units.get(k, _unit_of(k)) for k in cols}
-    head += [f"{k} [{units[k]}]" if units[k] else k for k in cols] + ["failed", "reason"]
-    lines = [",".join(head)]
-    for i, v in enumerate(a.values):
-        row = [repr(float(v))]
-        for k in cols:
-            x = result.outputs[k][i]
-            if math.isnan(x):
-                row.append("")
-            elif k in result.bool_outputs:
-                row.append("true" if x > 0.5 else "false")
-            else:
-                row.append(repr(float(x)))
-        reason = str(result.reasons[i]).replace('"', "'")
-        row += ["true" if result.failed[i] else "false", f'"{reason}"' if reason else ""]
-        lines.append(",".join(row))
-    atomic_write_text(path, "\n".join(lines) + "\n")
-
-
-def write_netcdf(result: SweepResult, path: str) -> None:
-    from softbot.interfaces.files import atomic_write
-
-    data = result.to_dataset().to_netcdf(engine="scipy")
-    atomic_write(path, lambda f: f.write(bytes(data)))
