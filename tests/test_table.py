@@ -67,3 +67,29 @@ def test_table_falls_back_when_the_fast_path_cannot_follow():
     assert t.theta.shape == (84, 2, 1)
     assert np.all(np.isfinite(t.theta[:, 0, 0]))
     assert jax is not None
+
+
+def test_table_through_the_one_sweep_equals_lookup_table():
+    """The table is an axis specification of the one sweep (design ID x voltage x load of the
+    block model): any subset of IDs through run_sweep gives the full table's rows, bit for bit."""
+    from softbot.results import Result
+    from softbot.studies.sweep import run_sweep
+    from softbot.studies.table import BlockTable, Table, block_doc, table_axes
+
+    volts = np.arange(0, 2.85e3, 100.0)
+    loads = np.array([0, 1, 6, 21]) * 1e-3 * blk.G
+    full = lookup_table(volts, loads)
+    doc = block_doc()
+    res = run_sweep(doc, table_axes(doc, volts, loads, ids=[4, 35, 63]), outputs=BlockTable())
+    assert isinstance(res, Result) and isinstance(full, Result)
+    rows = np.array([3, 34, 62])
+    np.testing.assert_array_equal(res.outputs["theta_rad"], full.theta[rows])
+    np.testing.assert_array_equal(res.outputs["valid"], full.valid[rows])
+    np.testing.assert_array_equal(res.outputs["above_breakdown"], full.above_breakdown[rows])
+    sub = Table.from_sweep(res)
+    np.testing.assert_array_equal(sub.D, full.D[rows])
+    np.testing.assert_array_equal(sub.lambda1, full.lambda1[rows])
+    np.testing.assert_array_equal(sub.voltage, volts)
+    ds = res.to_dataset()
+    assert list(ds["theta_rad"].dims) == ["id", "voltage", "load"] and ds["voltage"].attrs["units"] == "V"
+    assert full.to_json()["converged"] == full.valid.tolist()

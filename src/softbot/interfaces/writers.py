@@ -90,6 +90,10 @@ def table_csv(t: Table) -> str:
     return csv_text(head, rows)
 
 
+def write_table_csv(t: Table, path: str | os.PathLike[str]) -> None:
+    atomic_write_text(path, table_csv(t))
+
+
 def plot_sweep(result: SweepResult, path: str, output: str | None = None) -> None:
     """Lines of the first axis, one per value of the second; further axes at their first value."""
     import matplotlib

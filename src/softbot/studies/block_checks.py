@@ -9,16 +9,25 @@
   (unstretched) breakdown strength are counted too; they are a flag, not a failure.
 
 Both are predictions with the identified t0, h_c: nothing here was fitted to them.
+
+``report_numbers`` gathers what the report's building-block section shows (the table, the paper's
+configurations, the grasp verdict); ``softbot.interfaces.report.blocks`` draws it.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from softbot.analyses.bending import sweep_chain
 from softbot.components import dea_block as blk
-from softbot.models.designs import PAPER_LOADS_G, TABLE1_IDS
+from softbot.models.chain import make_chain
+from softbot.models.designs import PAPER_CONFIGURATIONS, PAPER_LOADS_G, TABLE1_IDS, design
+from softbot.models.gripper import Gripper
+from softbot.studies.gripper_check import GripperVerdict, paper_gripper, verdict
 from softbot.studies.table import Table, lookup_table
 
 TABLE2_VOLTAGES = np.arange(0.0, 2.8e3 + 1.0, 100.0)
@@ -64,3 +73,34 @@ def table2_domain(overrides: dict[str, float] | None = None) -> DomainCheck:
         stroke_deg={i: float(th[a, 0, 0] - th[a, -1, 0]) for a, i in enumerate(TABLE1_IDS)},
         table=t,
     )
+
+
+REPORT_VOLTAGES = np.arange(0.0, 2.85e3, 100.0)
+
+
+@dataclass(frozen=True)
+class BlocksReport:
+    table: Table  # every design at REPORT_VOLTAGES x (no load, the paper's loads)
+    table_seconds: float  # the first call includes compilation
+    configurations: list[tuple[tuple[int, ...], Any, list[Any]]]  # (IDs, chain, its sweep at each paper load)
+    grasp: GripperVerdict
+    gripper: Gripper
+
+
+def _block(i: int) -> blk.BlockParams:
+    D, L, lam = design(i)
+    return blk.make_block({"D": D, "L": L, "lambda1": lam})
+
+
+def report_numbers() -> BlocksReport:
+    """The building-block section's numbers: the table, each paper configuration along the voltage
+    ramp at each paper load, and the two-finger grasp of an 8 g object (studies/gripper_check.py)."""
+    t0 = time.perf_counter()
+    table = lookup_table(REPORT_VOLTAGES, np.concatenate([[0.0], TABLE2_LOADS]))
+    t_table = time.perf_counter() - t0
+    confs = []
+    for ids in PAPER_CONFIGURATIONS:
+        chain = make_chain([_block(i) for i in ids])
+        confs.append((tuple(ids), chain, [sweep_chain(chain, REPORT_VOLTAGES, float(w)) for w in TABLE2_LOADS]))
+    gv = verdict(angle_step_deg=10.0, angle_tol_deg=1.0, gap_tol=0.2e-3)
+    return BlocksReport(table=table, table_seconds=t_table, configurations=confs, grasp=gv, gripper=paper_gripper())

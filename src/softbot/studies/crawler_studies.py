@@ -4,12 +4,14 @@ voltage 0-400 V at 240 Hz (Fig. 8), spike angle (Fig. 4b), the foot's step (Fig.
 frame's resonances (Fig. 10).
 
 Everything here is a prediction from stated facts and the documented inferences of
-``examples/piezo_crawler.toml``; no value is fitted to a result of the paper.
+``examples/piezo_crawler.toml``; no value is fitted to a result of the paper. ``report_numbers``
+gathers what the report's crawler section shows (``softbot.interfaces.report.crawler`` draws it).
 """
 
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -105,3 +107,33 @@ def threshold_voltage(volts: np.ndarray, steps: np.ndarray, resolution: float = 
     if not np.any(moving):
         return None
     return float(volts[int(np.argmax(moving))])
+
+
+@dataclass(frozen=True)
+class CrawlerReport:
+    legs: dict[str, Any]  # leg_study at 120 V
+    fastest: tuple[int, int]  # (leg mm, angle deg) of the fastest design
+    robot: Any  # that design, loaded
+    prepared: Any  # gait.prepare of it
+    free_hz: np.ndarray  # free-frame natural frequencies
+    held_hz: np.ndarray  # modes with both feet held
+    held_symmetry: tuple[str | None, ...]
+    at_40v: list[gait.Gait]  # its speed curve over PEAK_FREQS at 40 V
+    voltage: dict[str, Any]  # voltage_study at 240 Hz
+    gait_240: gait.Gait  # its gait at 240 Hz, 120 V, with trajectories
+
+
+def report_numbers() -> CrawlerReport:
+    """The crawler section's numbers: the leg study, its fastest design's modes, speed curves,
+    voltage study and gait at the paper's operating point (240 Hz, 120 V)."""
+    legs = leg_study(120.0)
+    L, a = legs["fastest"]
+    robot = load(design_doc(L, a))
+    p = gait.prepare(robot)
+    held, sym = held_modes_hz(design_doc(L, a))
+    return CrawlerReport(
+        legs=legs, fastest=(L, a), robot=robot, prepared=p, free_hz=gait.natural_frequencies_hz(p), held_hz=held,
+        held_symmetry=sym, at_40v=gait.walk_batch(p, PEAK_FREQS, np.full(len(PEAK_FREQS), 40.0)),
+        voltage=voltage_study(L, a, 240.0),
+        gait_240=gait.walk(robot, frequency=240.0, amplitude=120.0, trajectories=True, prepared=p),
+    )

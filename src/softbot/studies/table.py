@@ -5,11 +5,16 @@ previous one with ``FixedNewton(require_convex=True)``, so a point is accepted o
 followed through convex iterates. Any curve where that fails is re-solved with the careful path
 follower (``analyses.bending.sweep_block``), which also locates where its branch ends. So the fast
 path never changes an answer: it only decides when the careful one is needed.
+
+The table is an axis specification of the one sweep (``softbot.studies.sweep``): design ID x
+voltage x load over the block document ``block_doc``, with ``BlockTable`` as the evaluator whose
+whole-grid path is the batched solver above.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -19,8 +24,11 @@ import xarray as xr
 from softbot.analyses.bending import film_flags, sweep_block
 from softbot.analyses.equilibrium import Equilibrium, FixedNewton, Newton, batched
 from softbot.components import dea_block as blk
+from softbot.errors import InputError
 from softbot.models import single_block as sb
-from softbot.models.designs import all_designs
+from softbot.models.designs import all_designs, design
+from softbot.results import Flag, dataset_attrs, header
+from softbot.studies.sweep import Axis, Grid, SweepResult, run_sweep, si_axis, si_values
 
 
 @dataclass(frozen=True)
@@ -39,7 +47,22 @@ class Table:
     n_fallback: int
     method: str
 
-    def to_xarray(self) -> xr.Dataset:
+    @property
+    def converged(self) -> np.ndarray:
+        return self.valid
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        out = []
+        if self.above_breakdown.any():
+            out.append(Flag("film_breakdown", float(self.above_breakdown.sum()), 0.0,
+                            "points whose film field is above the (unstretched) breakdown strength"))
+        if self.slack.any():
+            out.append(Flag("film_slack", float(self.slack.sum()), 0.0,
+                            "points whose film has gone slack (net tension <= 0): the membrane model fails"))
+        return tuple(out)
+
+    def to_dataset(self) -> xr.Dataset:
         dims = ("id", "voltage", "load")
         return xr.Dataset(
             {
@@ -57,13 +80,33 @@ class Table:
                 "voltage": ("voltage", self.voltage / 1e3, {"units": "kV"}),
                 "load": ("load", self.load, {"units": "N"}),
             },
-            attrs={"method": self.method, "source": "softbot look-up table (Atia et al. 2024, Table 4 IDs)"},
+            attrs={**dataset_attrs(self), "source": "softbot look-up table (Atia et al. 2024, Table 4 IDs)"},
         )
 
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), "id": self.ids, "D_mm": self.D * 1e3, "L_mm": self.L * 1e3,
+                "lambda1": self.lambda1, "voltage_kV": self.voltage / 1e3, "load_N": self.load,
+                "theta_deg": np.degrees(self.theta), "valid": self.valid, "above_breakdown": self.above_breakdown,
+                "slack": self.slack, "instability_voltage_kV": self.instability_voltage / 1e3,
+                "n_fallback": self.n_fallback}
 
-def design_params(overrides: dict[str, float] | None = None) -> tuple[np.ndarray, blk.BlockParams]:
-    """The 84 designs as one batched BlockParams (leading axis 84)."""
-    designs = all_designs()
+    @classmethod
+    def from_sweep(cls, res: SweepResult) -> Table:
+        """The table of a sweep over ``table_axes`` with ``BlockTable``."""
+        ids = np.array([int(t) for t in res.axes[0].texts])
+        dll = np.array([design(int(i)) for i in ids]).reshape(len(ids), 3)
+        o = res.outputs
+        return cls(ids=ids, D=dll[:, 0], L=dll[:, 1], lambda1=dll[:, 2], voltage=si_values(res.axes[1]),
+                   load=si_values(res.axes[2]), theta=o["theta_rad"], valid=o["valid"].astype(bool),
+                   above_breakdown=o["above_breakdown"].astype(bool), slack=o["slack"].astype(bool),
+                   instability_voltage=o["instability_voltage_v"][:, 0, :].copy(),
+                   n_fallback=int(res.attrs["n_fallback"]), method=res.method)
+
+
+def design_params(overrides: dict[str, float] | None = None,
+                  ids: Any = None) -> tuple[np.ndarray, blk.BlockParams]:
+    """The 84 designs (or those of ``ids``) as one batched BlockParams (leading axis: the designs)."""
+    designs = all_designs() if ids is None else [(int(i), *design(int(i))) for i in ids]
     ov = overrides or {}
     ids = np.array([d[0] for d in designs])
     D = jnp.array([d[1] for d in designs])
@@ -107,40 +150,60 @@ def _solve_grid(params: blk.BlockParams, voltages: jnp.ndarray, loads: jnp.ndarr
     return theta.reshape(shape), ok.reshape(shape), bd.reshape(shape), sl.reshape(shape)
 
 
+def block_doc(overrides: dict[str, float] | None = None) -> dict[str, Any]:
+    """The block model as a document the sweep sets fields of: a design ID, a voltage, a tip load
+    and the block parameters (SI) every design shares."""
+    return {"kind": "block", "name": "look-up table", "id": 1, "voltage": "0.0 V", "load": "0.0 N",
+            "parameters": dict(overrides or {})}
+
+
+def table_axes(doc: dict[str, Any], voltages: Any, loads: Any, ids: Any = None) -> list[Axis]:
+    """Design ID x voltage (V) x load (N): the look-up table's axes."""
+    ids_ = [d[0] for d in all_designs()] if ids is None else [int(i) for i in ids]
+    id_axis = Axis(name="id", path="id", values=np.array(ids_, dtype=float), unit="", texts=tuple(ids_))
+    return [id_axis, si_axis(doc, "voltage", voltages, "V"), si_axis(doc, "load", loads, "N")]
+
+
+@dataclass(frozen=True)
+class BlockTable:
+    """Bending angle, validity and film flags of single blocks over design ID x voltage x load, the
+    whole grid in one batch (``grid``), each curve warm-started along the voltage axis."""
+
+    method: str = "batched warm-started Newton along the voltage ramp; careful path following where it failed"
+
+    def point(self, doc: dict[str, Any]) -> dict[str, Any]:
+        raise InputError("--over", "the look-up table is solved along its voltage axis as a whole")
+
+    def grid(self, doc: dict[str, Any], axes: list[Axis]) -> Grid:
+        if [a.path for a in axes] != ["id", "voltage", "load"]:
+            raise InputError("--over", "the look-up table's axes are id, voltage, load (in that order)")
+        ids, params = design_params(doc.get("parameters"), [int(t) for t in axes[0].texts])
+        voltages, loads = si_values(axes[1]), si_values(axes[2])
+        theta, ok, bd, sl = (np.asarray(a) for a in _solve_grid(params, jnp.asarray(voltages), jnp.asarray(loads)))
+        theta = np.moveaxis(theta, 0, 1).copy()  # (designs, V, loads)
+        ok, bd, sl = (np.moveaxis(a, 0, 1).copy() for a in (ok, bd, sl))
+        inst = np.full((len(ids), len(loads)), np.nan)
+        n_fallback = 0
+        for i, j in zip(*np.nonzero(~ok.all(axis=1)), strict=True):
+            n_fallback += 1
+            p_i = jax.tree_util.tree_map(lambda x, i=i: x[i], params)
+            r = sweep_block(p_i, voltages, float(loads[j]))
+            theta[i, :, j] = r.theta
+            ok[i, :, j] = r.valid
+            bd[i, :, j] = r.above_breakdown
+            sl[i, :, j] = r.slack
+            if r.instability_voltage is not None:
+                inst[i, j] = r.instability_voltage
+        outputs = {"theta_rad": np.where(ok, theta, np.nan), "valid": ok, "above_breakdown": bd & ok,
+                   "slack": sl & ok, "instability_voltage_v": np.repeat(inst[:, None, :], len(voltages), axis=1)}
+        return Grid(outputs=outputs, bool_outputs={"valid", "above_breakdown", "slack"},
+                    units={"theta_rad": "rad", "valid": "", "slack": "", "above_breakdown": ""},
+                    attrs={"n_fallback": n_fallback})
+
+
 def lookup_table(
-    voltages: np.ndarray, loads: np.ndarray, overrides: dict[str, float] | None = None
+    voltages: np.ndarray, loads: np.ndarray, overrides: dict[str, float] | None = None, ids: Any = None
 ) -> Table:
-    ids, params = design_params(overrides)
-    v = jnp.asarray(np.asarray(voltages, dtype=float))
-    w = jnp.asarray(np.asarray(loads, dtype=float))
-    theta, ok, bd, sl = (np.asarray(a) for a in _solve_grid(params, v, w))
-    theta = np.moveaxis(theta, 0, 1).copy()  # (84, V, loads)
-    ok, bd, sl = (np.moveaxis(a, 0, 1).copy() for a in (ok, bd, sl))
-    inst = np.full((len(ids), len(w)), np.nan)
-    n_fallback = 0
-    for i, j in zip(*np.nonzero(~ok.all(axis=1)), strict=True):
-        n_fallback += 1
-        p_i = jax.tree_util.tree_map(lambda x, i=i: x[i], params)
-        r = sweep_block(p_i, np.asarray(voltages, dtype=float), float(loads[j]))
-        theta[i, :, j] = r.theta
-        ok[i, :, j] = r.valid
-        bd[i, :, j] = r.above_breakdown
-        sl[i, :, j] = r.slack
-        if r.instability_voltage is not None:
-            inst[i, j] = r.instability_voltage
-    theta = np.where(ok, theta, np.nan)
-    return Table(
-        ids=ids,
-        D=np.asarray(params.D),
-        L=np.asarray(params.L),
-        lambda1=np.array([d[3] for d in all_designs()]),
-        voltage=np.asarray(voltages, dtype=float),
-        load=np.asarray(loads, dtype=float),
-        theta=theta,
-        valid=ok,
-        above_breakdown=bd & ok,
-        slack=sl & ok,
-        instability_voltage=inst,
-        n_fallback=n_fallback,
-        method="batched warm-started Newton along the voltage ramp; careful path following where it failed",
-    )
+    """The table of the designs ``ids`` (default all 84): the one sweep over ``table_axes``."""
+    doc = block_doc(overrides)
+    return Table.from_sweep(run_sweep(doc, table_axes(doc, voltages, loads, ids), outputs=BlockTable()))

@@ -24,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
         probe.unlink()
     except OSError as exc:
         raise InputError("--out", f"cannot write to {str(out)!r}: {exc.strerror or exc}") from None
-    from softbot.studies.demo import run_demo
+    from softbot.interfaces.report.demo import run_demo
 
     index, summary = run_demo(out)
     for title, ok, seconds in summary:

@@ -55,15 +55,17 @@ def run(args: argparse.Namespace) -> int:
     result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json), peak=peak, peak_of=args.peak_of)
     if args.output is not None and args.output not in result.outputs:
         raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
+    from softbot.interfaces import writers
+
     if args.out:
         if args.out.lower().endswith(".csv"):
-            sw.write_csv(result, args.out)
+            writers.write_sweep_csv(result, args.out)
         else:
-            sw.write_netcdf(result, args.out)
+            writers.write_netcdf(result, args.out)
     if args.plot:
-        sw.plot_sweep(result, args.plot, args.output)
+        writers.plot_sweep(result, args.plot, args.output)
     if args.json:
-        print_json(result.as_json())
+        print_json(result.to_json())
     else:
         names = list(result.outputs)
         rows = []

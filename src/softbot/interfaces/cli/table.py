@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import io
-from typing import TYPE_CHECKING
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides, parse_loads, parse_voltages
@@ -16,11 +13,7 @@ from softbot.interfaces.cli.common import (
     print_json,
     print_table,
 )
-from softbot.interfaces.files import atomic_write_text
 from softbot.models.designs import design
-
-if TYPE_CHECKING:
-    from softbot.studies.table import Table
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,23 +24,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p, plot=False)
     p.set_defaults(func=run)
-
-
-def table_csv(t: Table) -> str:
-    import numpy as np
-
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["id", "D [mm]", "L [mm]", "lambda1", "voltage [kV]", "load [N]", "theta [deg]", "valid",
-                "above_breakdown", "slack"])
-    for i, id_ in enumerate(t.ids):
-        for k, v in enumerate(t.voltage):
-            for j, load in enumerate(t.load):
-                th = t.theta[i, k, j]
-                w.writerow([int(id_), f"{t.D[i] * 1e3:g}", f"{t.L[i] * 1e3:g}", f"{t.lambda1[i]:g}", f"{v / 1e3:g}",
-                            f"{load:g}", "" if np.isnan(th) else f"{np.degrees(th):.6f}", bool(t.valid[i, k, j]),
-                            bool(t.above_breakdown[i, k, j]), bool(t.slack[i, k, j])])
-    return buf.getvalue()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -67,18 +43,20 @@ def run(args: argparse.Namespace) -> int:
     loads = parse_loads(args.load)
     t = lookup_table(voltages, loads, sets)
     if args.out:
-        if args.out.lower().endswith(".nc"):
-            from softbot.interfaces.files import atomic_write
+        from softbot.interfaces import writers
 
-            data = t.to_xarray().to_netcdf(engine="scipy")
-            atomic_write(args.out, lambda f: f.write(bytes(data)))
+        if args.out.lower().endswith(".nc"):
+            writers.write_netcdf(t, args.out)
         else:
-            atomic_write_text(args.out, table_csv(t))
+            writers.write_table_csv(t, args.out)
     single = voltages.size == 1 and loads.size == 1
     deg = np.degrees(t.theta)
     if args.json:
+        from softbot.results import header
+
         print_json(
             {
+                **header(t),
                 "method": t.method,
                 "parameters": sets,
                 "voltage_kV": t.voltage / 1e3,

@@ -1,8 +1,8 @@
-"""Demo section: the modular DEA building blocks (Atia et al. 2024)."""
+"""Report section: the modular DEA building blocks (Atia et al. 2024); the numbers come from
+``softbot.studies.block_checks.report_numbers``."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import matplotlib
@@ -11,41 +11,28 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from softbot.analyses.bending import sweep_chain  # noqa: E402
-from softbot.components import dea_block as blk  # noqa: E402
-from softbot.interfaces.files import atomic_savefig, atomic_write_text  # noqa: E402
-from softbot.models.chain import make_chain  # noqa: E402
+from softbot.interfaces.files import atomic_savefig  # noqa: E402
+from softbot.interfaces.plots import centreline, plot_grasp  # noqa: E402
+from softbot.interfaces.report.section import Section  # noqa: E402
+from softbot.interfaces.writers import write_table_csv  # noqa: E402
 from softbot.models.designs import (  # noqa: E402
     DESIGN_D,
     DESIGN_L,
     DESIGN_LAMBDA1,
-    PAPER_CONFIGURATIONS,
     PAPER_LOADS_G,
     TABLE1_IDS,
     design,
 )
-from softbot.studies.demo import Section  # noqa: E402
-from softbot.studies.gripper_check import paper_gripper, verdict  # noqa: E402
-from softbot.studies.table import lookup_table  # noqa: E402
-
-VOLTAGES = np.arange(0.0, 2.85e3, 100.0)
-LOADS = np.array(PAPER_LOADS_G) * 1e-3 * blk.G
-
-
-def _block(i: int) -> blk.BlockParams:
-    D, L, lam = design(i)
-    return blk.make_block({"D": D, "L": L, "lambda1": lam})
+from softbot.studies.block_checks import REPORT_VOLTAGES as VOLTAGES  # noqa: E402
+from softbot.studies.block_checks import TABLE2_LOADS as LOADS  # noqa: E402
+from softbot.studies.block_checks import report_numbers  # noqa: E402
 
 
 def run(out: Path) -> Section:
-    from softbot.interfaces.cli.table import table_csv
-    from softbot.interfaces.plots import centreline, plot_grasp
-
     sec = Section(title="Modular DEA building blocks (Atia et al. 2024)")
-    t0 = time.perf_counter()
-    table = lookup_table(VOLTAGES, np.concatenate([[0.0], LOADS]))
-    t_table = time.perf_counter() - t0
-    atomic_write_text(out / "blocks_table.csv", table_csv(table))
+    nums = report_numbers()
+    table, t_table = nums.table, nums.table_seconds
+    write_table_csv(table, out / "blocks_table.csv")
 
     # 1. look-up table at 0 V, no external load
     th0 = np.degrees(table.theta[:, 0, 0]).reshape(len(DESIGN_D), len(DESIGN_L), len(DESIGN_LAMBDA1))
@@ -99,10 +86,8 @@ def run(out: Path) -> Section:
     # 3. the paper's configurations
     fig, axes = plt.subplots(2, 3, figsize=(13, 8))
     rows = []
-    for col, ids in enumerate(PAPER_CONFIGURATIONS):
-        chain = make_chain([_block(i) for i in ids])
-        for j, g in enumerate(PAPER_LOADS_G):
-            r = sweep_chain(chain, VOLTAGES, float(LOADS[j]))
+    for col, (ids, chain, sweeps) in enumerate(nums.configurations):
+        for j, (g, r) in enumerate(zip(PAPER_LOADS_G, sweeps, strict=True)):
             tot = np.degrees(np.sum(r.theta, axis=1))
             axes[1, col].plot(VOLTAGES / 1e3, tot, label=f"{g:g} g")
             if g == PAPER_LOADS_G[1]:
@@ -127,8 +112,7 @@ def run(out: Path) -> Section:
     sec.tables.append((["configuration", "load g", "total deg @ 0 kV", "total deg @ 2.8 kV", "all stable"], rows))
 
     # 4. two-finger grasp of an 8 g object, fingers of two ID-36 blocks (studies/gripper_check.py)
-    gv = verdict(angle_step_deg=10.0, angle_tol_deg=1.0, gap_tol=0.2e-3)
-    gripper = paper_gripper()
+    gv, gripper = nums.grasp, nums.gripper
     res = gv.result
     plot_grasp(str(out / "blocks_grasp.png"), gripper, res)
     sec.images.append(("blocks_grasp.png", "Two fingers of two ID-36 blocks grasping an 8 g, 20 mm object."))

@@ -1,7 +1,7 @@
 """``softbot demo``: a report folder (index.html + PNG plots) of every robot softbot models.
 
-Each robot contributes a section module listed in ``SECTIONS``; a section's ``run(out_dir)``
-returns a ``Section``. A section that fails is reported in the index as failed, with the reason,
+Each robot contributes a section module listed in ``SECTIONS``; a section's ``run(out_dir)`` draws
+the numbers its study returns into ``out_dir`` and returns a ``Section``. A section that fails is reported in the index as failed, with the reason,
 and the others still run.
 """
 
@@ -11,24 +11,16 @@ import html
 import importlib
 import time
 import traceback
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from softbot.interfaces.files import atomic_write_text
+from softbot.interfaces.report.section import Section
 
 SECTIONS: list[str] = [
-    "softbot.studies.demo_blocks",
-    "softbot.studies.demo_bristle",
-    "softbot.studies.demo_crawler",
+    "softbot.interfaces.report.blocks",
+    "softbot.interfaces.report.bristle",
+    "softbot.interfaces.report.crawler",
 ]
-
-
-@dataclass
-class Section:
-    title: str
-    paragraphs: list[str] = field(default_factory=list)  # already-escaped HTML fragments
-    images: list[tuple[str, str]] = field(default_factory=list)  # (file name in out_dir, caption)
-    tables: list[tuple[list[str], list[list[str]]]] = field(default_factory=list)
 
 
 def run_demo(out_dir: str | Path) -> tuple[Path, list[tuple[str, bool, float]]]:

@@ -1,17 +1,16 @@
-"""Demo section: the piezoelectric spike crawler (Wang et al. 2021) on the walking engine."""
+"""Report section: the piezoelectric spike crawler (Wang et al. 2021) on the walking engine; the
+numbers come from ``softbot.studies.crawler_studies.report_numbers``."""
 
 from __future__ import annotations
 
 import html
 from pathlib import Path
 
-import numpy as np
 
 from softbot.analyses import gait
+from softbot.interfaces.report.section import Section
 from softbot.studies import crawler_studies as cs
-from softbot.studies.demo import Section
 from softbot.studies.reproduce import piezo_crawler as rep
-from softbot.studies.walking import load
 
 
 def run(out_dir: Path) -> Section:
@@ -26,13 +25,11 @@ def run(out_dir: Path) -> Section:
 
     out = Path(out_dir)
     sec = Section(title="Piezoelectric spike crawler (Wang et al., Micromachines 2021)")
-    legs = cs.leg_study(120.0)
-    L, a = legs["fastest"]
+    nums = cs.report_numbers()
+    legs = nums.legs
+    L, a = nums.fastest
     i, j = cs.LEGS_MM.index(L), cs.ANGLES_DEG.index(a)
-    robot = load(cs.design_doc(L, a))
-    p = gait.prepare(robot)
-    free = gait.natural_frequencies_hz(p)
-    held, sym = cs.held_modes_hz(cs.design_doc(L, a))
+    robot, p, free, held, sym = nums.robot, nums.prepared, nums.free_hz, nums.held_hz, nums.held_symmetry
     held_txt = ", ".join(f"{f:.0f} ({(k or '?')[0]})" for f, k in zip(held, sym, strict=True))
     sec.paragraphs.append(html.escape(
         f"A frame robot (examples/piezo_crawler.toml): the printed resin beam and legs as beam elements, the "
@@ -46,8 +43,7 @@ def run(out_dir: Path) -> Section:
     ))
 
     curves = [(f"{L} mm / {a} deg, 120 V", legs["curves"][(i, j)])]
-    gs40 = gait.walk_batch(p, cs.PEAK_FREQS, np.full(len(cs.PEAK_FREQS), 40.0))
-    curves.append((f"{L} mm / {a} deg, 40 V", gs40))
+    curves.append((f"{L} mm / {a} deg, 40 V", nums.at_40v))
     plot_speed_frequency(str(out / "crawler_speed_frequency.png"), curves, "speed vs drive frequency",
                          marks=[(240.0, "paper: 240 Hz")])
     sec.images.append(("crawler_speed_frequency.png", "Speed versus drive frequency (walking engine)"))
@@ -73,7 +69,7 @@ def run(out_dir: Path) -> Section:
     sec.images.append(("crawler_legs.png",
                        "Leg length and angle, each design at its own speed peak (cf. Figs. 6, 7, 10)"))
 
-    vs = cs.voltage_study(L, a, 240.0)
+    vs = nums.voltage
     fig, ax = plt.subplots(figsize=(6.5, 4))
     ax.plot(vs["volts"], 1e3 * vs["speed"], "o-", ms=3, label="speed")
     jump = vs["jumping"]
@@ -90,7 +86,7 @@ def run(out_dir: Path) -> Section:
     plt.close(fig)
     sec.images.append(("crawler_voltage.png", "Speed versus voltage at 240 Hz (cf. Fig. 8)"))
 
-    g = gait.walk(robot, frequency=240.0, amplitude=120.0, trajectories=True, prepared=p)
+    g = nums.gait_240
     gait_gif(str(out / "crawler_gait.gif"), **gait.drawing(p, g), title=f"{L} mm / {a} deg, 240 Hz, 120 V",
              max_frames=100)
     sec.images.append(("crawler_gait.gif", f"The gait at 240 Hz, 120 V: {1e3 * g.speed:.3g} mm/s, {g.regime} "

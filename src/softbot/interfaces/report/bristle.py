@@ -1,6 +1,7 @@
 """Demo section: the resonant DEA bristle robot (Calabrese et al. 2019) — modes, Rayleigh, response,
 speed, sweeps, friction pads, the robot walking on its pads (the walking engine beside Eq. 17's
-v = δx f), and the paper's numbers beside softbot's."""
+v = δx f), and the paper's numbers beside softbot's; the numbers come from
+``softbot.studies.bristle_studies.report_numbers``."""
 
 from __future__ import annotations
 
@@ -10,23 +11,24 @@ from typing import Any
 
 import numpy as np
 
-from softbot.studies.demo import Section
+from softbot.frictiondata import friction_names, get_friction
+from softbot.interfaces import writers
+from softbot.interfaces.plots_bristle_walk import plot_walk_speed
+from softbot.interfaces.plots_frame import plot_modes, plot_response
+from softbot.interfaces.report.section import Section
+from softbot.studies import bristle_walk as bw
+from softbot.studies.bristle_studies import report_numbers
+from softbot.studies.reproduce.bristle_robot import PAPER_K_D, paper_modal_mass_per_half
 
 
 def run(out_dir: str | Path) -> Section:
-    from softbot.frictiondata import friction_names, get_friction
-    from softbot.interfaces.plots_frame import plot_modes, plot_response
-    from softbot.models.frame_robot import modal_contributions
-    from softbot.studies import frame_sweeps
-    from softbot.studies.reproduce.bristle_robot import PAPER_K_D, computed, load_doc, paper_modal_mass_per_half
-    from softbot.studies.reproduce.bristle_robot import run as rows
-
     out = Path(out_dir)
-    c = computed()
+    nums = report_numbers()
+    c = nums.computed
     robot, ms = c["robot"], c["modes"]
     ident, ro, rf = c["identification"], c["rates"]["omega"], c["rates"]["f"]
     plot_modes(str(out / "bristle_modes.png"), robot.model, ms, title="bristle robot, m = 0: frame FEM modes")
-    contrib = modal_contributions(robot, n=4)
+    contrib = nums.contributions
     plot_response(
         str(out / "bristle_response.png"),
         c["loc"],
@@ -35,12 +37,9 @@ def run(out_dir: str | Path) -> Section:
         measured=(23.0, 0.047),
         title="bristle robot, m = 0: Eq. 17, DEA rate read as omega (sine drive)",
     )
-    doc = load_doc()
-    pay = frame_sweeps.payload_sweep(doc, np.arange(0.0, 20.0001e-3, 0.1e-3))  # Δm = 0.1 g as the paper
-    frame_sweeps.write_payload_sweep(pay, out, measured={0.0: 23.0})
-    spd = frame_sweeps.speed_sweep(doc, [0.0, 9e-3])
-    frame_sweeps.write_speed_sweep(spd, out, measured=(23.0, 0.047))
-    walk_paragraphs, walk_rows = _walking(out, c)
+    writers.write_payload_sweep(nums.payload, out, measured={0.0: 23.0})
+    writers.write_speed_sweep(nums.speed, out, measured=(23.0, 0.047))
+    walk_paragraphs, walk_rows = _walking(out, c, nums.walking)
 
     table_rows = [
         [
@@ -52,7 +51,7 @@ def run(out_dir: str | Path) -> Section:
             r.tolerance,
             {True: "yes", False: "NO", None: "-"}[r.within],
         ]
-        for r in rows()
+        for r in nums.rows
     ]
     pads = []
     for name in friction_names():
@@ -128,12 +127,8 @@ def run(out_dir: str | Path) -> Section:
     )
 
 
-def _walking(out: Path, c: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def _walking(out: Path, c: dict[str, Any], w: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The walking engine's speed curves (softbot.studies.bristle_walk) beside Eq. 17's δx f."""
-    from softbot.interfaces.plots_bristle_walk import plot_walk_speed
-    from softbot.studies import bristle_walk as bw
-
-    w = bw.computed()
     curves = {
         "walk: steel (repr.), on/off 0.25 N": w["onoff"],
         "walk: steel (repr.), sine 0.125 N (1 + sin)": w["sine"],

@@ -1,0 +1,41 @@
+"""The resonant DEA bristle robot's studies as the report shows them (Calabrese et al. 2019): the
+reproduction's numbers, each mode's share of the stroke, frequency versus payload (Fig. 18), speed
+versus drive frequency (Fig. 16) and the walking engine on the pads. ``softbot.interfaces.report.
+bristle`` draws them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from softbot.models.frame_robot import modal_contributions
+from softbot.studies import bristle_walk
+from softbot.studies.frame_outputs import payload_sweep, speed_sweep
+from softbot.studies.reproduce.bristle_robot import computed, load_doc
+from softbot.studies.reproduce.bristle_robot import run as reproduction_rows
+from softbot.studies.sweep import SweepResult
+
+PAYLOADS = np.arange(0.0, 20.0001e-3, 0.1e-3)  # kg; the paper's step of 0.1 g
+SPEED_PAYLOADS = [0.0, 9e-3]  # kg; the paper's two payloads
+
+
+@dataclass(frozen=True)
+class BristleReport:
+    computed: dict[str, Any]  # softbot.studies.reproduce.bristle_robot.computed()
+    contributions: list[dict[str, Any]]  # each of the first 4 modes' static share of the stroke
+    payload: SweepResult  # frequencies against payload
+    speed: SweepResult  # speed against drive frequency, per payload and waveform
+    walking: dict[str, Any]  # softbot.studies.bristle_walk.computed()
+    rows: list[Any]  # the reproduction's rows, paper beside softbot
+
+
+def report_numbers() -> BristleReport:
+    c = computed()
+    doc = load_doc()
+    return BristleReport(
+        computed=c, contributions=modal_contributions(c["robot"], n=4), payload=payload_sweep(doc, PAYLOADS),
+        speed=speed_sweep(doc, SPEED_PAYLOADS), walking=bristle_walk.computed(), rows=reproduction_rows(),
+    )
