@@ -87,7 +87,7 @@ def run(out: Path) -> Section:
     fig, axes = plt.subplots(2, 3, figsize=(13, 8))
     rows = []
     for col, (ids, chain, sweeps) in enumerate(nums.configurations):
-        for j, (g, r) in enumerate(zip(PAPER_LOADS_G, sweeps, strict=True)):
+        for g, r in zip(PAPER_LOADS_G, sweeps, strict=True):
             tot = np.degrees(np.sum(r.theta, axis=1))
             axes[1, col].plot(VOLTAGES / 1e3, tot, label=f"{g:g} g")
             if g == PAPER_LOADS_G[1]:
