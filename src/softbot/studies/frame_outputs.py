@@ -146,4 +146,6 @@ def speed_sweep(doc: dict[str, Any], payloads: list[float], freq: np.ndarray | N
     fr = frame_robot.load(doc).frequencies() if freq is None else np.asarray(freq, float)
     axes = [si_axis(doc, "payload", payloads, "g"), word_axis(doc, "drive.waveform", waveforms)]
     inner = Axis(name="freq_hz", path="analysis.freq", values=fr, unit="Hz", texts=tuple(fr.tolist()))
-    return run_sweep(doc, axes, outputs=Response(fr), inner=inner)
+    res = run_sweep(doc, axes, outputs=Response(fr), inner=inner)
+    res.units.update(displacement_m="m", speed_m_s="m/s")
+    return res

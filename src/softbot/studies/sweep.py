@@ -224,8 +224,8 @@ class SweepResult:
 
 
 def _unit_of(name: str) -> str:
-    for suffix, unit in (("_mm_s", "mm/s"), ("_m_s", "m/s"), ("_um", "um"), ("_hz", "Hz"), ("_mm", "mm"),
-                         ("_v", "V"), ("_deg", "deg"), ("_g", "g"), ("_n", "N"), ("_m", "m")):
+    for suffix, unit in (("_mm_s", "mm/s"), ("_um", "um"), ("_hz", "Hz"), ("_mm", "mm"), ("_v", "V"),
+                         ("_deg", "deg"), ("_g", "g"), ("_n", "N")):
         if name.endswith(suffix):
             return unit
     return ""
