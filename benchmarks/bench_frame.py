@@ -84,10 +84,10 @@ def bench_modes() -> dict:
 def bench_sweep() -> tuple[dict, Any]:
     import softbot  # noqa: F401
     from softbot.analyses.harmonic import frequency_response
-    from softbot.models import frame_robot
+    from softbot.robotfile.frame_robot import load as load_frame
     from softbot.studies.reproduce.bristle_robot import load_doc
 
-    robot = frame_robot.load(load_doc())
+    robot = load_frame(load_doc())
     m = robot.model
     freq = np.linspace(5.0, 30.0, 251)
     F = 0.212 * robot.drive_pattern()

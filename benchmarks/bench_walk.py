@@ -22,7 +22,7 @@ import numpy as np
 from baseline_walk import simulate_numpy
 from softbot.analyses import gait
 from softbot.analyses import walking as wk
-from softbot.robots import load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.walking import load
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
@@ -67,8 +67,8 @@ def _engine_case() -> dict[str, Any]:
 
 
 def _leg_study_case() -> dict[str, Any]:
-    from softbot.robots import kind_module
     from softbot.studies import sweep as sw
+    from softbot.studies.kinds import kind_module
 
     doc = load_robot_file(EXAMPLE)
     axes = [sw.parse_axis(doc, "leg_length=40:70:10mm"), sw.parse_axis(doc, "leg_angle=30,45,60,75deg")]

@@ -98,12 +98,12 @@ def test_peak_speed_is_reported_beside_the_measurement() -> None:
 
 
 def test_square_wave_speed_modal_equals_direct(c) -> None:
-    from softbot.models import frame_robot
+    from softbot.analyses.frame_response import response as frame_response
 
     robot = c["robot"]
     freq = np.array([6.0, 12.0, 23.0, 30.0])
-    a = frame_robot.response(robot, freq, waveform="square", method="modal")
-    b = frame_robot.response(robot, freq, waveform="square", method="direct")
+    a = frame_response(robot, freq, waveform="square", method="modal")
+    b = frame_response(robot, freq, waveform="square", method="direct")
     np.testing.assert_allclose(a.speed_m_s, b.speed_m_s, rtol=1e-6)
 
 
@@ -255,9 +255,9 @@ def test_rayleigh_normal_bounds_the_fem_from_above_on_the_same_geometry() -> Non
     # frame's f1 for every open length, direction of AB and payload tried; Eq. 6 as printed is not
     # (its strain energy is below the Castigliano minimum in every case).
     from softbot.analyses.modes import modes
-    from softbot.models import frame_robot
     from softbot.models.rayleigh_arch import rayleigh
     from softbot.robotfile.document import with_values
+    from softbot.robotfile.frame_robot import load as load_frame
 
     base = load_doc()
     for L_BD in ("5 mm", "18.12 mm", "30 mm"):
@@ -267,7 +267,7 @@ def test_rayleigh_normal_bounds_the_fem_from_above_on_the_same_geometry() -> Non
                 if inward:
                     doc["nodes"]["A"] = {"from": "B", "dx": "L_AB", "dy": "0 mm"}
                     doc["rayleigh"]["AB"] = "inward"
-                robot = frame_robot.load(doc)
+                robot = load_frame(doc)
                 f1 = modes(robot.model, n=1).frequencies_hz[0]
                 rn = rayleigh(robot.rayleigh_model(transverse="normal"))
                 rp = rayleigh(robot.rayleigh_model(transverse="printed"))

@@ -110,16 +110,17 @@ def test_walking_speed_peak_within_2_hz_of_23_hz(curve) -> None:
 
 
 def test_walking_tables_do_not_change_modes_or_response() -> None:
+    from softbot.analyses.frame_response import response as frame_response
     from softbot.analyses.modes import modes
-    from softbot.models import frame_robot
+    from softbot.robotfile.frame_robot import load as load_frame
 
     doc = load_doc()
     bare = {k: v for k, v in copy.deepcopy(doc).items() if k not in ("actuators", "feet", "walk")}
     bare["parameters"] = {k: v for k, v in bare["parameters"].items() if k not in ("dea_force", "frequency")}
-    a, b = frame_robot.load(doc), frame_robot.load(bare)
+    a, b = load_frame(doc), load_frame(bare)
     assert modes(a.model, n=3).frequencies_hz == pytest.approx(modes(b.model, n=3).frequencies_hz, rel=1e-12)
     f = np.arange(20.0, 26.0, 0.5)
-    assert frame_robot.response(a, f).speed_m_s == pytest.approx(frame_robot.response(b, f).speed_m_s, rel=1e-12)
+    assert frame_response(a, f).speed_m_s == pytest.approx(frame_response(b, f).speed_m_s, rel=1e-12)
 
 
 def test_walk_cli_json(cli, capsys) -> None:

@@ -77,7 +77,7 @@ def test_speed_sweep_file_round_trip(tmp_path) -> None:
 
 
 def test_robot_kind_sweep_outputs() -> None:
-    from softbot.robots import kind_module
+    from softbot.studies.kinds import kind_module
 
     doc = load_doc()
     out = kind_module(doc).sweep_outputs(doc)

@@ -13,11 +13,11 @@ import pytest
 import softbot  # noqa: F401  (x64)
 from softbot.analyses import gait, harmonic
 from softbot.analyses.modes import modes, static_deflection_rayleigh
-from softbot.models import frame_robot
 from softbot.models.frame import FrameBuilder, Section
 from softbot.models.rayleigh_arch import rayleigh
 from softbot.results import Flag, Result
-from softbot.robots import load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
+from softbot.robotfile.frame_robot import load as load_frame
 from softbot.studies.walking import load as load_walker
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -49,7 +49,7 @@ def frame_results() -> dict[str, Result]:
 
 @pytest.fixture(scope="module")
 def rayleigh_result() -> Result:
-    return rayleigh(frame_robot.load(load_robot_file(EXAMPLES / "bristle_robot.toml")).rayleigh_model())
+    return rayleigh(load_frame(load_robot_file(EXAMPLES / "bristle_robot.toml")).rayleigh_model())
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,9 @@ import pytest
 import xarray as xr
 
 import softbot  # noqa: F401
-from softbot import robots
 from softbot.errors import InputError
 from softbot.interfaces.cli import main as cli_main
+from softbot.studies import kinds
 from softbot.units import parse_quantity
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
@@ -49,7 +49,7 @@ def cli(monkeypatch):
     module = types.ModuleType("softbot_fake_kind")
     module.sweep_outputs = _fake_outputs  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "softbot_fake_kind", module)
-    monkeypatch.setitem(robots.ROBOT_KINDS, "fake", "softbot_fake_kind")
+    monkeypatch.setitem(kinds.KINDS, "fake", "softbot_fake_kind")
     return cli_main.main
 
 
@@ -159,7 +159,7 @@ def test_peak_over_drives_each_design_at_its_own_speed_peak(cli, capsys):
 
 def test_sweep_works_on_the_bristle_robot_frame_kind(cli, capsys):
     bristle = EXAMPLE.parent / "bristle_robot.toml"
-    if not bristle.is_file() or "frame" not in robots.ROBOT_KINDS:
+    if not bristle.is_file() or "frame" not in kinds.KINDS:
         pytest.skip("the bristle robot (kind 'frame') is not in this checkout")
     assert cli(["sweep", str(bristle), "--over", "payload=0,9g", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

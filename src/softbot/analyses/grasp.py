@@ -91,7 +91,6 @@ def _finger_derivatives(theta: Array, v: Array, g_chain: ch.Chain) -> tuple[Arra
 
 # a free finger: the chain's energy with no tip weight and no tip force, U(θ, voltage, finger)
 FINGER_ENERGY = Energy(_finger_energy_fn, derivatives=_finger_derivatives)
-_finger_energy = FINGER_ENERGY  # re-export until merge (studies/gripper_check.py imports it)
 
 
 def _kkt_solver(g: Gripper):

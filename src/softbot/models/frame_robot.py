@@ -41,10 +41,6 @@ class FrameRobot:
     # the document's [parameters] reader, for callers that report the file's parameters; nothing here uses it
     q: Any = None
 
-    @property
-    def rayleigh_spec(self) -> RayleighArch | None:  # re-export until merge: old name (studies/frame_sweeps.py)
-        return self.rayleigh
-
     def rayleigh_model(self, transverse: str | None = None) -> RayleighArch:
         """The robot's ``[rayleigh]`` reduced model, with another transverse-stiffness variant if given."""
         if self.rayleigh is None:
@@ -70,19 +66,3 @@ class FrameRobot:
     def frequencies(self) -> np.ndarray:
         """The file's default frequency sweep (Hz)."""
         return self.freq
-
-
-def __getattr__(name: str) -> Any:
-    """re-export until merge: ``frame_robot.load`` (now ``softbot.robotfile.frame_robot``) and
-    ``frame_robot.response`` / ``modal_contributions`` (now ``softbot.analyses.frame_response``) for the
-    callers the coordinator switches over (``from softbot.models import frame_robot`` and then
-    ``frame_robot.load`` / ``frame_robot.response``: studies/frame_sweeps.py, studies/bristle_walk.py,
-    studies/reproduce/bristle_robot.py, tests/test_bristle_robot.py, tests/test_bristle_walk.py,
-    benchmarks/bench_frame.py)."""
-    import importlib
-
-    homes = {"load": "softbot.robotfile.frame_robot", "response": "softbot.analyses.frame_response",
-             "modal_contributions": "softbot.analyses.frame_response"}
-    if name in homes:
-        return getattr(importlib.import_module(homes[name]), name)
-    raise AttributeError(name)

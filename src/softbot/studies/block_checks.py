@@ -25,8 +25,9 @@ import numpy as np
 from softbot.analyses.bending import sweep_chain
 from softbot.components import dea_block as blk
 from softbot.models.chain import make_chain
-from softbot.models.designs import PAPER_CONFIGURATIONS, PAPER_LOADS_G, TABLE1_IDS, design
+from softbot.models.designs import PAPER_CONFIGURATIONS, PAPER_LOADS_G, TABLE1_IDS
 from softbot.models.gripper import Gripper
+from softbot.robotfile.chain import design_blocks
 from softbot.studies.gripper_check import GripperVerdict, paper_gripper, verdict
 from softbot.studies.table import Table, lookup_table
 
@@ -87,11 +88,6 @@ class BlocksReport:
     gripper: Gripper
 
 
-def _block(i: int) -> blk.BlockParams:
-    D, L, lam = design(i)
-    return blk.make_block({"D": D, "L": L, "lambda1": lam})
-
-
 def report_numbers() -> BlocksReport:
     """The building-block section's numbers: the table, each paper configuration along the voltage
     ramp at each paper load, and the two-finger grasp of an 8 g object (studies/gripper_check.py)."""
@@ -100,7 +96,7 @@ def report_numbers() -> BlocksReport:
     t_table = time.perf_counter() - t0
     confs = []
     for ids in PAPER_CONFIGURATIONS:
-        chain = make_chain([_block(i) for i in ids])
+        chain = make_chain([blk.make_block(v) for v in design_blocks(list(ids))])
         confs.append((tuple(ids), chain, [sweep_chain(chain, REPORT_VOLTAGES, float(w)) for w in TABLE2_LOADS]))
     gv = verdict(angle_step_deg=10.0, angle_tol_deg=1.0, gap_tol=0.2e-3)
     return BlocksReport(table=table, table_seconds=t_table, configurations=confs, grasp=gv, gripper=paper_gripper())

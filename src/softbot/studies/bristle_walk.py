@@ -134,7 +134,7 @@ def anisotropy_sensitivity(ratios: Any = (1.0, 1.1, 1.5, 2.0, 3.0, 5.0), freqs: 
 def on_pads_modes() -> dict[str, float]:
     """Symmetric fundamental [Hz] of the frame under each support scheme (no walking tables)."""
     from softbot.analyses.modes import modes
-    from softbot.models import frame_robot
+    from softbot.robotfile.frame_robot import load as load_frame
 
     doc = load_example("bristle_robot.toml")
     schemes = {
@@ -148,7 +148,7 @@ def on_pads_modes() -> dict[str, float]:
     for label, sup in schemes.items():
         d = {k: v for k, v in copy.deepcopy(doc).items() if k not in ("actuators", "feet", "walk")}
         d["supports"] = sup
-        ms = modes(frame_robot.load(d).model, n=4)
+        ms = modes(load_frame(d).model, n=4)
         sym = [f for f, s in zip(ms.frequencies_hz, ms.symmetry, strict=True) if s == "symmetric"]
         out[label] = float(sym[0]) if sym else float("nan")
     out["free (in flight)"] = float(gait.natural_frequencies_hz(gait.prepare(robot()))[0])
@@ -165,10 +165,11 @@ def computed() -> dict[str, Any]:
     res["resin"] = speed_curve("onoff", AMPLITUDE, friction=RESIN, steps=FINE_STEPS)
     res["reversed"] = speed_curve("onoff", AMPLITUDE, friction=REVERSED, steps=FINE_STEPS)
     # the drive that gives the 1 mm static stroke of Eq. 17's normalisation (softbot's frame: 0.212 N)
-    from softbot.models import frame_robot
+    from softbot.analyses.frame_response import response as frame_response
+    from softbot.robotfile.frame_robot import load as load_frame
 
-    fr = frame_robot.load(load_example("bristle_robot.toml"))
-    res["stroke_force_n"] = frame_robot.response(fr, np.array([5.0])).force_n
+    fr = load_frame(load_example("bristle_robot.toml"))
+    res["stroke_force_n"] = frame_response(fr, np.array([5.0])).force_n
     res["onoff_stroke"] = speed_curve("onoff", res["stroke_force_n"])
     res["pad_edges"] = speed_curve("onoff", AMPLITUDE, feet=PAD_EDGES)
     res["sensitivity"] = anisotropy_sensitivity()

@@ -19,8 +19,8 @@ import numpy as np
 
 from softbot.analyses import gait
 from softbot.analyses.modes import modes
+from softbot.robotfile.document import with_values
 from softbot.robotfile.frame import builder_from_doc
-from softbot.robots import with_values
 from softbot.studies.examples import load_example
 from softbot.studies.walking import free_document, load
 

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from softbot.analyses.equilibrium import follow
-from softbot.analyses.grasp import GraspResult, _finger_energy, auto_base_x, grasp
+from softbot.analyses.grasp import FINGER_ENERGY, GraspResult, auto_base_x, grasp
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models.gripper import Gripper, finger_frame, make_finger
@@ -59,7 +59,7 @@ def paper_gripper(
 def free_tip_x(g: Gripper, voltages: np.ndarray) -> np.ndarray:
     """World X of the free (untouching) fingertip relative to its base, along a voltage ramp."""
     m = g.finger.phi.shape[0]
-    path = follow(_finger_energy, jnp.zeros(m), np.asarray(voltages, dtype=float), (g.finger,))
+    path = follow(FINGER_ENERGY, jnp.zeros(m), np.asarray(voltages, dtype=float), (g.finger,))
     R = finger_frame(g.base_angle)
     return np.array([float((R @ np.asarray(ch.points(jnp.asarray(t), g.finger)[0][-1]))[0]) if ok else np.nan
                      for t, ok in zip(path.x, path.valid, strict=True)])

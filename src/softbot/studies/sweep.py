@@ -1,7 +1,8 @@
 """The one N-D sweep: any robot document, any fields, one evaluator of the outputs.
 
-Written against the robots.py contract only: ``with_values`` (set fields by dotted or unique name,
-values keep their units as strings), ``resolve_name`` and ``kind_module(doc)``. An axis is
+Written against the robot-file contract only (``softbot.robotfile.document``: ``with_values`` sets
+fields by dotted or unique name, values keeping their units as strings, and ``resolve_name``) and
+the registry of kinds (``softbot.studies.kinds.kind_module``). An axis is
 ``name=start:stop:step`` or ``name=a,b,c`` with a unit where the field has one
 (``leg_length=40:70:10mm``, ``leg_angle=30,45,60,75deg``, ``cycles=10,20``), a list of words for a
 word field (``word_axis``: ``drive.waveform = sine, square``) or SI values (``si_axis``).
@@ -34,7 +35,8 @@ import numpy as np
 
 from softbot.errors import InputError
 from softbot.results import Flag, dataset_attrs, header
-from softbot.robots import kind_module, resolve_name, with_values
+from softbot.robotfile.document import resolve_name, with_values
+from softbot.studies.kinds import kind_module
 from softbot.units import Q_, SI_UNITS, parse_range, ureg
 
 _NUM = re.compile(r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*$")

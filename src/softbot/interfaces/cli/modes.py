@@ -20,7 +20,8 @@ from softbot.interfaces.cli.common import (
     print_result,
     print_table,
 )
-from softbot.robots import kind_module, load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
+from softbot.studies.kinds import check_kind
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -36,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def load_frame_robot(path: str, sets: list[str]):  # type: ignore[no-untyped-def]
     doc = with_values(load_robot_file(path), parse_sets(sets))
     if doc.get("kind") != "frame":
-        kind_module(doc)  # unknown kinds are reported by the registry
+        check_kind(doc)  # unknown kinds are reported by the registry
         raise InputError(
             "kind", f'this command needs a frame robot (kind = "frame"), got {doc.get("kind")!r}'
         )
@@ -52,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     robot = load_frame_robot(args.robot, args.set)
     if args.method == "rayleigh" and args.plot:
         raise InputError("--plot", "mode-shape plots need --method fem")
-    if args.method == "rayleigh" and robot.rayleigh_spec is None:
+    if args.method == "rayleigh" and robot.rayleigh is None:
         # no bespoke reduced model: Rayleigh's classical quotient of the static deflection
         from softbot.analyses.modes import static_deflection_rayleigh
 

@@ -14,7 +14,8 @@ from softbot.interfaces.cli.common import (
     print_json,
     print_table,
 )
-from softbot.robots import kind_module, load_robot_file, with_values
+from softbot.robotfile.document import load_robot_file, with_values
+from softbot.studies.kinds import check_kind
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and args.out.lower().endswith(".csv") and len(args.over) != 1:
         raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
-    kind_module(doc)  # an unknown kind is refused before any work
+    check_kind(doc)  # an unknown kind is refused before any work
     from softbot.studies import sweep as sw
 
     axes = [sw.parse_axis(doc, item) for item in args.over]

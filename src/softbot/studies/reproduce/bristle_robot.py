@@ -36,11 +36,12 @@ from typing import Any
 
 import numpy as np
 
+from softbot.analyses.frame_response import response as frame_response
 from softbot.analyses.harmonic import static
 from softbot.analyses.modes import modes
 from softbot.analyses.prestress import axial_forces, with_prestress
-from softbot.models import frame_robot
 from softbot.models.rayleigh_arch import castigliano_ratio, rayleigh
+from softbot.robotfile.frame_robot import load as load_frame
 from softbot.studies import bristle_walk as bw
 from softbot.studies import examples
 from softbot.studies import fit as fitting
@@ -83,23 +84,23 @@ def with_rate(doc: dict[str, Any], rate: str) -> dict[str, Any]:
 @lru_cache(maxsize=4)
 def computed(payload: str = "0 g") -> dict[str, Any]:
     doc = load_doc(payload)
-    robot = frame_robot.load(doc)
+    robot = load_frame(doc)
     ms = modes(robot.model, n=4)
     ray_normal = rayleigh(robot.rayleigh_model(transverse="normal"))
     ray_printed = rayleigh(robot.rayleigh_model(transverse="printed"))
-    loc = frame_robot.response(robot, robot.frequencies())
-    loc_sq = frame_robot.response(robot, robot.frequencies(), waveform="square")
+    loc = frame_response(robot, robot.frequencies())
+    loc_sq = frame_response(robot, robot.frequencies(), waveform="square")
     alt = {}
     for rate in ("f", "omega"):
-        r_alt = frame_robot.load(with_rate(doc, rate))
+        r_alt = load_frame(with_rate(doc, rate))
         dp = r_alt.model.dashpots[0]
 
         def loss(f: float, dp: Any = dp) -> float:  # Kelvin-Voigt loss factor ω c(f) / k
             return float(2 * math.pi * f * float(dp.coefficient(np.array([f]))[0]) / dp.k)
 
         alt[rate] = {
-            "loc": frame_robot.response(r_alt, r_alt.frequencies()),
-            "loc_square": frame_robot.response(r_alt, r_alt.frequencies(), waveform="square"),
+            "loc": frame_response(r_alt, r_alt.frequencies()),
+            "loc_square": frame_response(r_alt, r_alt.frequencies(), waveform="square"),
             "loss_factor_23hz": loss(23.0),
             "loss_factor_5_30hz": [loss(5.0), loss(30.0)],
         }
