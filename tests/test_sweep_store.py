@@ -19,7 +19,7 @@ def test_chunks_gather_in_point_order(tmp_path):
     s = SweepStore.open(tmp_path / "out.csv", {"axes": [1, 2]}, resume=False)
     s.write(_chunk([4, 5]))
     s.write(_chunk([0, 1, 2, 3]))
-    assert s.done() == {0, 1, 2, 3, 4, 5}
+    assert s.finished() == {0, 1, 2, 3, 4, 5}
     g = s.gather(6)
     np.testing.assert_array_equal(g.outputs["f1_hz"], np.arange(6) * 1.5)
     np.testing.assert_array_equal(g.outputs["curve"], np.outer(np.arange(6), [1.0, 2.0, 3.0]))
@@ -47,7 +47,7 @@ def test_resume_rules(tmp_path):
         SweepStore.open(out, {"a": 1}, resume=False)
     with pytest.raises(InputError, match="different sweep"):
         SweepStore.open(out, {"a": 2}, resume=True)
-    assert SweepStore.open(out, {"a": 1}, resume=True).done() == {0}
+    assert SweepStore.open(out, {"a": 1}, resume=True).finished() == {0}
 
 
 def test_no_part_file_survives_a_failed_write(tmp_path, monkeypatch):
@@ -60,4 +60,15 @@ def test_no_part_file_survives_a_failed_write(tmp_path, monkeypatch):
     monkeypatch.setattr(xr.Dataset, "to_netcdf", boom)
     with pytest.raises(InputError, match="No space left"):
         s.write(_chunk([0, 1]))
-    assert not list(s.folder.glob("*.part")) and s.done() == set()
+    assert not list(s.folder.glob("*.part")) and s.finished() == set()
+
+
+def test_records_round_trip_as_the_sweep_wrote_them(tmp_path):
+    s = SweepStore.open(tmp_path / "o.nc", {"a": 1}, resume=False)
+    recs = {0: ({"f_hz": 1.25, "ok": True, "curve": np.array([1.0, np.nan, 3.0])}, ""),
+            1: (None, "InputError: too wide"), 2: ({"f_hz": 2.5, "ok": False, "curve": np.zeros(3)}, "")}
+    s.keep(recs)
+    back = s.done()
+    assert back[1] == (None, "InputError: too wide")
+    assert back[0][0]["f_hz"] == 1.25 and back[0][0]["ok"] is True and back[2][0]["ok"] is False
+    np.testing.assert_array_equal(back[0][0]["curve"], [1.0, np.nan, 3.0])

@@ -89,9 +89,54 @@ class SweepStore:
                         np.asarray(ds["failed"].values, dtype=bool), np.asarray(ds["reason"].values, dtype=str),
                         bools)
 
-    def done(self) -> set[int]:
+    def finished(self) -> set[int]:
         """Flat indices of the points a finished chunk holds."""
         return {int(p) for c in self.chunks() for p in c.points}
+
+    # --- the sweep's side (softbot.studies.sweep.PointStore) ---
+
+    def done(self) -> dict[int, tuple[dict[str, Any] | None, str]]:
+        """Every kept point as the sweep recorded it: (outputs, "") or (None, why it failed)."""
+        out: dict[int, tuple[dict[str, Any] | None, str]] = {}
+        for c in self.chunks():
+            for j, k in enumerate(c.points):
+                if c.failed[j]:
+                    out[int(k)] = (None, str(c.reasons[j]))
+                    continue
+                rec: dict[str, Any] = {}
+                for name, arr in c.outputs.items():
+                    v = arr[j]
+                    if np.ndim(v) == 0:
+                        if np.isnan(v):  # this point had no such output (a sweep's scalars are finite)
+                            continue
+                        rec[name] = bool(v > 0.5) if name in c.bools else float(v)
+                    else:
+                        rec[name] = np.asarray(v)
+                out[int(k)] = (rec, "")
+        return out
+
+    def keep(self, records: dict[int, tuple[dict[str, Any] | None, str]]) -> None:
+        """Keep one finished chunk of the sweep's records (whole or not at all)."""
+        if not records:
+            return
+        ks = sorted(records)
+        names: list[str] = []
+        shapes: dict[str, tuple[int, ...]] = {}
+        bools: set[str] = set()
+        for k in ks:
+            rec = records[k][0] or {}
+            for name, v in rec.items():
+                if name not in names:
+                    names.append(name)
+                    shapes[name] = np.shape(v)
+                if isinstance(v, bool | np.bool_):
+                    bools.add(name)
+        outputs = {name: np.full((len(ks), *shapes[name]), np.nan) for name in names}
+        for j, k in enumerate(ks):
+            for name, v in (records[k][0] or {}).items():
+                outputs[name][j] = np.asarray(v, dtype=float)
+        self.write(Chunk(np.asarray(ks), outputs, np.array([records[k][0] is None for k in ks]),
+                         np.array([records[k][1] for k in ks], dtype=object), frozenset(bools)))
 
     def write(self, chunk: Chunk) -> None:
         """Keep one finished chunk (atomically: whole or not at all)."""

@@ -323,6 +323,34 @@ class KindOutputs:
 
 
 MAX_POINTS = 100_000  # point by point; an evaluator's whole-grid path has its own cost
+CHUNK = 256  # points evaluated (and kept by a store) together
+
+
+class PointStore(Protocol):
+    """Where a sweep keeps its finished points as it goes, so an interrupted run loses nothing
+    (``softbot.interfaces.sweep_store``): each record is (outputs, "") or (None, why it failed), by
+    the point's flat index into the grid."""
+
+    def done(self) -> dict[int, tuple[dict[str, Any] | None, str]]: ...
+
+    def keep(self, records: dict[int, tuple[dict[str, Any] | None, str]]) -> None: ...
+
+
+def _evaluate(ev: Any, doc: dict[str, Any], axes: list[Axis], idx: tuple[int, ...],
+              batched: Any) -> tuple[dict[str, Any] | None, str]:
+    """One point's outputs, or None and why it failed: one failing point must not stop the sweep."""
+    try:
+        if isinstance(batched, Exception):
+            raise batched
+        out = batched if batched is not None else ev.point(
+            with_values(doc, {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}))
+        bad = [k for k, v in out.items() if isinstance(v, float) and not math.isfinite(v)]
+        if bad:
+            raise RuntimeError(f"non-finite output {', '.join(bad)}")
+        return out, ""
+    except Exception as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return None, (f"{type(exc).__name__}: {msg}" if not isinstance(exc, InputError) else msg)
 
 
 def run_sweep(
@@ -333,8 +361,12 @@ def run_sweep(
     peak_of: str = "speed_mm_s",
     outputs: Outputs | None = None,
     inner: Axis | None = None,
+    store: PointStore | None = None,
+    chunk: int = CHUNK,
 ) -> SweepResult:
-    """Every point of the grid of ``axes`` through ``outputs`` (default: the robot kind's)."""
+    """Every point of the grid of ``axes`` through ``outputs`` (default: the robot kind's). With a
+    ``store``, the points it holds are not computed again, and each finished chunk of ``chunk`` points
+    is kept in it before the next starts (``--resume``); the result is the same either way."""
     shape = tuple(len(a.values) for a in axes)
     n = int(math.prod(shape))
     if n == 0:
@@ -353,28 +385,36 @@ def run_sweep(
                            attrs=g.attrs)
     if n > MAX_POINTS:
         raise InputError("--over", f"{n} points; at most {MAX_POINTS} are allowed")
-    results: dict[tuple[int, ...], dict[str, Any]] = {}
     failed = np.zeros(shape, bool)
     reasons = np.full(shape, "", dtype=object)
     points = list(itertools.product(*(range(s) for s in shape)))
-    batched = ev.batch(doc, axes, points) if hasattr(ev, "batch") else {}
-    for count, idx in enumerate(points):
-        try:
-            out = batched.get(idx)
-            if isinstance(out, Exception):
-                raise out
-            if out is None:
-                out = ev.point(with_values(doc, {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}))
-            bad = [k for k, v in out.items() if isinstance(v, float) and not math.isfinite(v)]
-            if bad:
-                raise RuntimeError(f"non-finite output {', '.join(bad)}")
-            results[idx] = out
-        except Exception as exc:  # one failing point must not stop the sweep
-            failed[idx] = True
-            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            reasons[idx] = f"{type(exc).__name__}: {msg}" if not isinstance(exc, InputError) else msg
-        if progress is not None:
-            progress(count + 1, n)
+    kept = store.done() if store is not None else {}
+    for flat, (out, why) in kept.items():
+        if out is None:
+            failed[points[flat]], reasons[points[flat]] = True, why
+    todo = [flat for flat in range(n) if flat not in kept]
+    count = n - len(todo)
+    fresh: dict[int, tuple[dict[str, Any] | None, str]] = {}
+    for start in range(0, len(todo), chunk):
+        part = todo[start:start + chunk]
+        batched = ev.batch(doc, axes, [points[flat] for flat in part]) if hasattr(ev, "batch") else {}
+        records: dict[int, tuple[dict[str, Any] | None, str]] = {}
+        for flat in part:
+            idx = points[flat]
+            records[flat] = _evaluate(ev, doc, axes, idx, batched.get(idx))
+            if records[flat][0] is None:
+                failed[idx], reasons[idx] = True, records[flat][1]
+            count += 1
+            if progress is not None:
+                progress(count, n)
+        if store is not None:
+            store.keep(records)  # kept before the next chunk starts: an interruption loses at most one chunk
+        fresh.update(records)
+    results: dict[tuple[int, ...], dict[str, Any]] = {}
+    for flat in range(n):  # in point order, as an uninterrupted run meets them
+        rec = (kept.get(flat) or fresh[flat])[0]
+        if rec is not None:
+            results[points[flat]] = rec
     names: list[str] = []
     for out in results.values():
         names.extend(k for k in out if k not in names)

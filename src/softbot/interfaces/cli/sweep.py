@@ -34,6 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the output whose peak --peak-over finds (default speed_mm_s)")
     p.add_argument("--out", metavar="FILE.nc|FILE.csv", help="write the labelled result (CSV: one axis only)")
     p.add_argument("--output", help="which output to plot (default: the first two)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted sweep to the same --out: finished points (kept in FILE.parts/ "
+                        "as they are computed) are not computed again")
+    p.add_argument("--chunk", type=int, default=256, metavar="N",
+                   help="points computed and kept together (default 256): an interruption loses at most one chunk")
     add_set_option(p)
     add_output_options(p)
     p.set_defaults(func=run)
@@ -47,13 +52,37 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--out", f"{args.out!r} must end in .nc (NetCDF) or .csv (one axis)")
     if args.out is not None and args.out.lower().endswith(".csv") and len(args.over) != 1:
         raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
+    if args.resume and args.out is None:
+        raise InputError("--resume", "needs --out: the interrupted run's points are kept beside its output")
+    if args.chunk < 1:
+        raise InputError("--chunk", f"must be at least 1, got {args.chunk}")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
     check_kind(doc)  # an unknown kind is refused before any work
     from softbot.studies import sweep as sw
 
     axes = [sw.parse_axis(doc, item) for item in args.over]
     peak = sw.parse_axis(doc, args.peak_over) if args.peak_over else None
-    result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json), peak=peak, peak_of=args.peak_of)
+    store = None
+    if args.out is not None:
+        from softbot.interfaces.sweep_store import SweepStore
+
+        spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
+        store = SweepStore.open(args.out, spec, resume=args.resume)
+        if args.resume:
+            import math
+
+            n = math.prod(len(a.values) for a in axes)
+            kept = len(store.finished())
+            sys.stderr.write(f"softbot sweep: resuming: {kept} of {n} points kept, {n - kept} to compute\n")
+    try:
+        result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json), peak=peak, peak_of=args.peak_of,
+                              store=store, chunk=args.chunk)
+    except KeyboardInterrupt:
+        kept = len(store.finished()) if store is not None else 0
+        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
+            " (give --out to keep finished points)"
+        sys.stderr.write(f"softbot sweep: interrupted: {kept} points kept{where}\n")
+        return 130
     if args.output is not None and args.output not in result.outputs:
         raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
     from softbot.interfaces import writers
@@ -63,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
             writers.write_sweep_csv(result, args.out)
         else:
             writers.write_netcdf(result, args.out)
+        if store is not None:
+            store.remove()  # the output holds every point now
     if args.plot:
         writers.plot_sweep(result, args.plot, args.output)
     if args.json:
