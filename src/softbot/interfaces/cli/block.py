@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--L", required=True, help="NiTi rod length, e.g. 10mm")
     p.add_argument("--lambda1", required=True, help="design pre-stretch (lambda2 = 2.5/lambda1 unless --set)")
     add_voltage_option(p)
-    p.add_argument("--load", default="0g", help="tip load as a mass (3g) or force (0.03N); default 0")
+    p.add_argument("--load", default="0g", help="tip load as a mass (3g) or force (0.03N), >= 0 (it hangs); default 0")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p)
     p.set_defaults(func=run)

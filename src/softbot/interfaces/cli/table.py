@@ -19,7 +19,7 @@ from softbot.models.designs import design
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("table", help="the 84-design look-up table (IDs as in the paper)")
     p.add_argument("--voltage", default="0kV", help="voltage, list or ramp with unit (default 0kV)")
-    p.add_argument("--load", default="0g", help="tip load(s) as masses (1,3,6g) or forces (N); default 0")
+    p.add_argument("--load", default="0g", help="tip load(s) as masses (1,3,6g) or forces (N), each >= 0; default 0")
     p.add_argument("--out", metavar="FILE.csv", help="write every row to CSV (or .nc for NetCDF)")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p, plot=False)
