@@ -28,7 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--phi", default=None, help="direction angles per block (or one for all), e.g. 0,90,0deg")
     add_voltage_option(p, default=None)
     p.add_argument("--load", default=None,
-                   help="tip load as a mass (3g) or force (0.03N), >= 0 (it hangs; a signed load is --force); default 0g")
+                   help="tip load as a mass (3g) or force (0.03N), >= 0 (it hangs; signed: --force); default 0g")
     p.add_argument("--force", default=None, help="tip force vector Fx,Fy,Fz in the base frame, e.g. 0,0,-0.05N")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p)
