@@ -14,7 +14,6 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from hypothesis import given, seed, settings
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
 import fuzz_cli  # noqa: E402
@@ -29,19 +28,7 @@ BUDGET = {"block": 16, "chain": 10, "table": 10, "grasp": 6, "calibrate": 8, "mo
 def test_fuzz_command(command: str) -> None:
     counts: Counter[str] = Counter()
     broken: list[str] = []
-
-    @seed(20261213)
-    @settings(max_examples=BUDGET[command], deadline=None, database=None)
-    @given(case=fuzz_cli.cases(command))
-    def one(case: fuzz_cli.Case) -> None:
-        o = fuzz_cli.run_case(case)
-        counts["tried"] += 1
-        counts["refused" if o.code == 2 else "answered" if o.code == 0 else "other"] += 1
-        if o.error:
-            counts["broken"] += 1
-            broken.append(f"softbot {' '.join(case.argv)}  [{case.mutation}]: {o.error}")
-
-    one()
+    fuzz_cli.fuzz(command, BUDGET[command], 20261213, counts, broken)
     print(f"\n{command}: {fuzz_cli.summary(counts)}")
     assert counts["tried"] >= BUDGET[command] // 2  # hypothesis may stop early on a small space, not at 0
     assert not broken, "\n".join(broken[:10])

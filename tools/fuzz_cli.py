@@ -411,11 +411,28 @@ def summary(counts: Counter[str]) -> str:
             f"(exit 0), {counts['broken']} broke an invariant")
 
 
-def main(argv: list[str] | None = None) -> int:
-    import argparse
-
+def fuzz(command: str, examples: int, seed: int, counts: Counter[str], broken: list[str]) -> None:
+    """``examples`` seeded cases of one command; counts (tried, refused, answered, broken) and each
+    broken invariant (the command line that broke it) are added to ``counts`` and ``broken``."""
     from hypothesis import given, settings
     from hypothesis import seed as hseed
+
+    @hseed(seed)
+    @settings(max_examples=examples, deadline=None, database=None)
+    @given(case=cases(command))
+    def one(case: Case) -> None:
+        o = run_case(case)
+        counts["tried"] += 1
+        counts["refused" if o.code == 2 else "answered" if o.code == 0 else "other"] += 1
+        if o.error:
+            counts["broken"] += 1
+            broken.append(f"softbot {' '.join(case.argv)}  [{case.mutation}]: {o.error}")
+
+    one()
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--examples", type=int, default=200, help="cases per command")
@@ -426,18 +443,7 @@ def main(argv: list[str] | None = None) -> int:
     counts: Counter[str] = Counter()
     broken: list[str] = []
     for command in a.command or list(BASE):
-        @hseed(a.seed)
-        @settings(max_examples=a.examples, deadline=None, database=None)
-        @given(case=cases(command))
-        def one(case: Case) -> None:
-            o = run_case(case)
-            counts["tried"] += 1
-            counts["refused" if o.code == 2 else "answered" if o.code == 0 else "other"] += 1
-            if o.error:
-                counts["broken"] += 1
-                broken.append(f"{case.argv} [{case.mutation}]: {o.error}")
-
-        one()
+        fuzz(command, a.examples, a.seed, counts, broken)
         print(f"{command}: {summary(counts)}", flush=True)
     for b in broken:
         print("BROKEN", b)
