@@ -3,10 +3,12 @@ locomotion of Eq. 17 over a frequency sweep, and each mode's share of the static
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
+from softbot.analyses.frame_envelope import deflection_flags
 from softbot.analyses.harmonic import Locomotion, locomotion, observe, static
 from softbot.analyses.modes import modes
 from softbot.models.frame_robot import FrameRobot
@@ -18,7 +20,7 @@ def response(robot: FrameRobot, freq: np.ndarray, waveform: str | None = None, m
     stroke = d.static_stroke
     if stroke is None:  # the file gives the drive force: the stroke is its static displacement
         stroke = abs(float(observe(static(robot.model, float(d.force) * d.pattern).u, d.measure)))
-    return locomotion(
+    loc = locomotion(
         robot.model,
         freq,
         d.pattern,
@@ -29,6 +31,9 @@ def response(robot: FrameRobot, freq: np.ndarray, waveform: str | None = None, m
         n_modes=robot.n_modes,
         n_harmonics=d.harmonics,
     )
+    # the static deflection under the drive that gives this stroke, against small deflection
+    u = static(robot.model, loc.force_n * d.pattern).u
+    return dataclasses.replace(loc, envelope=deflection_flags(robot.model, u))
 
 
 def modal_contributions(robot: FrameRobot, n: int = 4) -> list[dict[str, Any]]:

@@ -258,14 +258,16 @@ class Locomotion:
     method: str
     peak_at_edge: bool  # the maximum sits at an end of the swept range: not a true peak
     converged: bool = True  # linear solves (no iteration)
+    envelope: tuple[Flag, ...] = ()  # the model's validity envelope crossed (e.g. a stroke past small deflection)
 
     @property
     def flags(self) -> tuple[Flag, ...]:
         if not self.peak_at_edge:
-            return ()
+            return self.envelope
         edge = float(self.freq_hz[0] if self.peak_freq_hz == self.freq_hz[0] else self.freq_hz[-1])
         return (Flag("peak_at_edge", self.peak_freq_hz, edge,
-                     "the fastest speed sits at an end of the swept range: no peak inside it; widen --freq"),)
+                     "the fastest speed sits at an end of the swept range: no peak inside it; widen --freq"),
+                *self.envelope)
 
     def to_json(self) -> dict[str, Any]:
         return {

@@ -196,6 +196,8 @@ class FrameModel:
     element_length: np.ndarray = field(repr=False)  # (n_el,)
     element_EA: np.ndarray = field(repr=False)  # (n_el,), 0 for rigid members
     element_rotation: np.ndarray = field(repr=False)  # (n_el, 6, 6): q_local = R q_global
+    # (n_el,) the depth of the rectangle with the section's A and I, sqrt(12 I / A); 0 for rigid members
+    element_thickness: np.ndarray | None = field(default=None, repr=False)
     stiffness_factors: StiffnessFactors | None = field(default=None, repr=False)
     Kr: np.ndarray = field(default=_LazyDense(_dense_Kr), repr=False)  # type: ignore[assignment]
     Mr: np.ndarray = field(default=_LazyDense(_dense_Mr), repr=False)  # type: ignore[assignment]
@@ -452,6 +454,7 @@ class FrameBuilder:
             node_names=tuple(names), xy=XY, named=named, spring_nodes=tuple(spring_nodes),
             elements=E, element_rigid=rigid_mask, element_member=el["member"],
             element_length=el_L, element_EA=el_EA, element_rotation=el_R,
+            element_thickness=_depth(el, rigid_mask) if len(E) else np.zeros(0),
             K=K, M=M, K_loss=KL, dashpots=tuple(dashpots),
             T=T, mirror=mirror, symmetry_imposed=imposed, Krs=Krs, Mrs=Mrs,
             stiffness_factors=asm.stiffness_factors(T, n_dof, Krs),
@@ -708,6 +711,11 @@ class _Assembly:
             ),
             of=Krs,
         )
+
+
+def _depth(el: dict[str, Any], rigid_mask: np.ndarray) -> np.ndarray:
+    """Each beam's depth as the rectangle of its A and I, sqrt(12 I / A) = sqrt(12 EI / EA); 0 if rigid."""
+    return np.where(rigid_mask, 0.0, np.sqrt(12.0 * el["EI"] / np.where(el["EA"] > 0, el["EA"], 1.0)))
 
 
 def _add_elements(
