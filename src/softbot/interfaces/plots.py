@@ -13,7 +13,16 @@ import numpy as np  # noqa: E402
 from softbot.interfaces.files import atomic_savefig  # noqa: E402
 
 
-def plot_angle_vs_voltage(path: str, curves: list[tuple[str, Any]], title: str = "") -> None:
+def flag_footer(fig: Any, flags: Any, below: float = 0.01) -> None:
+    """The answer's validity flags written under the plot (a plot is never less honest than the table)."""
+    flags = list(flags or ())
+    if flags:
+        lines = ["outside the model's validity:"] + [f"  {f.name}: {f.value:.4g} (limit {f.limit:.4g})" for f in flags]
+        # below the figure: the saved PNG's tight box takes it in, the axes keep their size
+        fig.text(0.01, -below, "\n".join(lines), fontsize=7, color="firebrick", ha="left", va="top")
+
+
+def plot_angle_vs_voltage(path: str, curves: list[tuple[str, Any]], title: str = "", flags: Any = ()) -> None:
     """θ vs V for BendResults; the end of a branch (instability) is marked with an x."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for label, r in curves:
@@ -32,12 +41,14 @@ def plot_angle_vs_voltage(path: str, curves: list[tuple[str, Any]], title: str =
     ax.grid(alpha=0.3)
     if curves:
         ax.legend(fontsize=8)
-    fig.text(0.01, 0.01, "dotted: film field above breakdown strength; x: equilibrium lost", fontsize=7, alpha=0.7)
+    fig.text(0.01, -0.01, "dotted: film field above breakdown strength; x: equilibrium lost", fontsize=7, alpha=0.7,
+             va="top")
+    flag_footer(fig, flags, below=0.05)
     atomic_savefig(fig, path)
     plt.close(fig)
 
 
-def plot_chain(path: str, chain: Any, r: Any, title: str = "", n_shapes: int = 4) -> None:
+def plot_chain(path: str, chain: Any, r: Any, title: str = "", n_shapes: int = 4, flags: Any = ()) -> None:
     """Chain centrelines at a few voltages (x-z and y-z views) and the total angle vs voltage."""
     import jax.numpy as jnp
 
@@ -64,6 +75,7 @@ def plot_chain(path: str, chain: Any, r: Any, title: str = "", n_shapes: int = 4
     axes[2].set_ylabel("total bending angle (deg)")
     axes[2].grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
+    flag_footer(fig, flags)
     atomic_savefig(fig, path)
     plt.close(fig)
 
@@ -88,7 +100,7 @@ def centreline(chain: Any, theta: np.ndarray, n: int = 20) -> np.ndarray:
     return np.array(pts)
 
 
-def plot_grasp(path: str, g: Any, r: Any) -> None:
+def plot_grasp(path: str, g: Any, r: Any, flags: Any = ()) -> None:
     """Finger shapes against the object, and grasp force vs voltage with F_req."""
     from softbot.models.gripper import finger_frame
 
@@ -116,11 +128,12 @@ def plot_grasp(path: str, g: Any, r: Any) -> None:
     a1.set_ylabel("force (N)")
     a1.legend(fontsize=8)
     a1.grid(alpha=0.3)
+    flag_footer(fig, flags)
     atomic_savefig(fig, path)
     plt.close(fig)
 
 
-def plot_residuals(path: str, meas: Any, c: Any) -> None:
+def plot_residuals(path: str, meas: Any, c: Any, flags: Any = ()) -> None:
     """Model vs measured angle, and residual vs voltage coloured by design."""
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.2))
     y = np.degrees(meas.theta)
@@ -144,5 +157,6 @@ def plot_residuals(path: str, meas: Any, c: Any) -> None:
     a1.legend(fontsize=6, ncol=2)
     fig.suptitle(f"calibration ({c.method}): MAPE {c.mape_percent:.3g} %, max {c.max_abs_error_deg:.3g} deg",
                  fontsize=10)
+    flag_footer(fig, flags)
     atomic_savefig(fig, path)
     plt.close(fig)

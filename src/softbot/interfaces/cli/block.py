@@ -99,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
             args.plot,
             [(f"load {load / G * 1e3:.3g} g", r)],
             title=f"block D={values['D'] * 1e3:g} mm, L={values['L'] * 1e3:g} mm, lambda1={values['lambda1']:g}",
+            flags=flags,
         )
     if args.json:
         print_json(out)

@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from softbot.interfaces.plots import plot_chain
 
-        plot_chain(args.plot, chain, r, title=f"chain {label}, load {c.load / G * 1e3:.3g} g")
+        plot_chain(args.plot, chain, r, title=f"chain {label}, load {c.load / G * 1e3:.3g} g", flags=envelope)
     if args.json:
         print_json(out)
         return 0

@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from softbot.interfaces.plots import plot_grasp
 
-        plot_grasp(args.plot, g, r)
+        plot_grasp(args.plot, g, r, flags=flags)
     if args.json:
         print_json(out)
         return 0
