@@ -1,3 +1,5 @@
+import json
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -8,6 +10,7 @@ from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
 from softbot.errors import InputError
 from softbot.models.designs import design
+from softbot.results import Result
 from softbot.studies.calibrate import calibrate, make_predictor
 from softbot.studies.measurements import Measurements, read_measurements
 
@@ -51,6 +54,12 @@ def test_least_squares_recovers_known_parameters_within_standard_errors():
         assert abs(c.fitted[k] - v) < 3 * c.stderr[k], (k, c.fitted[k], v, c.stderr[k])
         assert c.stderr[k] < 0.05 * v  # 45 points, 0.25 deg noise: a few per cent at most
     assert c.max_abs_error_deg < 1.5
+    # the calibration is a Result like every answer: JSON with method/converged/flags, a dataset with units
+    assert isinstance(c, Result) and c.flags == ()
+    j = json.loads(json.dumps(c.to_json(), allow_nan=False))
+    assert j["converged"] is True and j["fitted"]["E_NiTi"] == pytest.approx(c.fitted["E_NiTi"])
+    ds = c.to_dataset()
+    assert all("units" in ds[v].attrs for v in ds.variables)
 
 
 def test_pso_is_reproducible_and_close():

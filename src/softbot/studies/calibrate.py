@@ -18,7 +18,10 @@ building-block defaults t0 and h_c are identified from the two stated ends of th
 
 from __future__ import annotations
 
+import json
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -29,6 +32,7 @@ from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
 from softbot.errors import InputError
 from softbot.models import single_block as sb
+from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.studies.measurements import Measurements
 
 FITTABLE = tuple(k for k in blk.BLOCK_PARAMETERS if k not in ("D", "L", "lambda1"))
@@ -50,6 +54,38 @@ class Calibration:
     iterations: int
     message: str
     exactly_determined: bool = False  # n rows = k parameters: solved, no standard error follows
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        out = []
+        if not self.converged:
+            out.append(Flag("not_converged", float(self.iterations), math.nan,
+                            f"the fit did not converge: {self.message}"))
+        bad = [k for k in self.names if not math.isfinite(self.stderr[k])]
+        if bad and not self.exactly_determined:
+            out.append(Flag("not_identifiable", float(len(bad)), 0.0,
+                            f"the Jacobian is rank-deficient: {', '.join(bad)} not identifiable from these data"))
+        return tuple(out)
+
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), **json_ready({
+            "message": self.message, "n_points": len(self.residual), "start": self.start, "fitted": self.fitted,
+            "stderr": self.stderr, "exactly_determined": self.exactly_determined,
+            "mape_percent": self.mape_percent, "max_abs_error_deg": self.max_abs_error_deg,
+        })}
+
+    def to_dataset(self) -> Any:
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {"theta_model": ("row", self.theta_model, {"units": "rad"}),
+             "residual": ("row", self.residual, {"units": "rad"})},
+            coords={"parameter": ("parameter", list(self.names), {"units": ""})},
+            attrs={**dataset_attrs(self), "fitted": json.dumps(self.fitted), "stderr": json.dumps(
+                {k: (v if math.isfinite(v) else None) for k, v in self.stderr.items()})},
+        )
+        ds["row"] = ("row", np.arange(len(self.residual)), {"units": ""})
+        return ds
 
 
 def _row_values(meas: Measurements, fixed: dict[str, float], names: tuple[str, ...], x: jnp.ndarray,

@@ -12,6 +12,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     describe_later,
+    print_flags,
     print_json,
     print_table,
 )
@@ -40,7 +41,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
 
     from softbot.studies.calibrate import FITTABLE, calibrate
     from softbot.studies.measurements import read_measurements
@@ -59,20 +59,8 @@ def run(args: argparse.Namespace) -> int:
         from softbot.interfaces.plots import plot_residuals
 
         plot_residuals(args.plot, meas, c)
-    out = {
-        "method": c.method,
-        "converged": c.converged,
-        "message": c.message,
-        "n_points": len(meas),
-        "start": c.start,
-        "fitted": c.fitted,
-        "stderr": c.stderr,
-        "exactly_determined": c.exactly_determined,
-        "mape_percent": c.mape_percent,
-        "max_abs_error_deg": c.max_abs_error_deg,
-    }
     if args.json:
-        print_json(out)
+        print_json(c.to_json())
         return 0
     print_table(["parameter", "start (SI)", "fitted (SI)", "std. error (SI)"],
                 [[k, c.start[k], c.fitted[k], c.stderr[k]] for k in c.names],
@@ -83,6 +71,5 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"mean absolute error {c.mape_percent:.3g} % (the paper reports 7.34 % on its data), "
               f"max {c.max_abs_error_deg:.3g} deg; {'converged' if c.converged else 'NOT converged'}: {c.message}")
-    if not c.exactly_determined and not np.isfinite(list(c.stderr.values())).all():
-        print("warning: the Jacobian is rank-deficient: some parameters are not identifiable from these data")
+    print_flags(c.flags)
     return 0
