@@ -67,3 +67,12 @@ def test_chain_and_grasp_carry_flags(capsys):
     assert code == 0 and out is not None and "voltage_above_calibrated" in {f["name"] for f in out["flags"]}
     code, out, _ = _run(["chain", "--ids", "63,35,4", "--voltage", "0,1kV", "--json"], capsys)
     assert code == 0 and out is not None and out["flags"] == []
+
+
+def test_the_table_flags_voltages_and_loads_beyond_the_calibrated_ones(capsys):
+    code, out, _ = _run(["table", "--voltage", "0,1kV", "--load", "0,6g", "--json"], capsys)
+    assert code == 0 and out is not None
+    assert not {"voltage_above_calibrated", "payload_above_calibrated"} & {f["name"] for f in out["flags"]}
+    code, out, _ = _run(["table", "--voltage", "0,3kV", "--load", "0,30g", "--json"], capsys)
+    assert code == 0 and out is not None
+    assert {"voltage_above_calibrated", "payload_above_calibrated"} <= {f["name"] for f in out["flags"]}

@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
+from softbot import validity
 from softbot.analyses.bending import film_flags, sweep_block
 from softbot.analyses.equilibrium import Equilibrium, FixedNewton, Newton, batched
 from softbot.components import dea_block as blk
@@ -60,7 +61,9 @@ class Table:
         if self.slack.any():
             out.append(Flag("film_slack", float(self.slack.sum()), 0.0,
                             "points whose film has gone slack (net tension <= 0): the membrane model fails"))
-        return tuple(out)
+        # the envelope (data/validity/blocks.toml): the calibrated voltages and loads, the rods' strain
+        strain = validity.niti_bending_strain(self.D[:, None, None], self.theta, self.L[:, None, None])
+        return (*out, *validity.check("blocks", {"voltage": self.voltage, "payload": self.load, "niti_strain": strain}))
 
     def to_dataset(self) -> xr.Dataset:
         dims = ("id", "voltage", "load")

@@ -10,6 +10,7 @@ from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
     add_output_options,
     add_set_option,
+    print_flags,
     print_json,
     print_table,
 )
@@ -94,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{int((~t.valid).sum())} point(s) have no stable equilibrium on the branch from 0 V (shown as -)")
     if t.above_breakdown.any():
         print(f"{int(t.above_breakdown.sum())} point(s) have a film field above breakdown strength (flagged)")
+    print_flags(f for f in t.flags if f.name not in ("film_breakdown",))
     if args.out:
         print(f"wrote {args.out}")
     return 0
