@@ -276,8 +276,10 @@ def _complete(path: Path) -> str:
         if not (data.startswith(b"\x89PNG") and data.rstrip().endswith(b"IEND\xaeB`\x82")):
             return "PNG incomplete"
     elif suffix == ".csv":
-        rows = [r for r in data.decode("utf-8", "replace").splitlines() if r and not r.startswith("#")]
-        widths = {len(r.split(",")) for r in rows}
+        import csv
+
+        lines = [r for r in data.decode("utf-8", "replace").splitlines() if r and not r.startswith("#")]
+        widths = {len(r) for r in csv.reader(lines)}
         if len(widths) > 1:
             return f"CSV ragged ({sorted(widths)})"
     elif suffix == ".nc" and not (data.startswith(b"CDF") or data.startswith(b"\x89HDF")):

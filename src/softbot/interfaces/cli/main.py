@@ -77,9 +77,20 @@ def _signed_values(argv: Sequence[str]) -> list[str]:
     return out
 
 
+def _no_nul(argv: Sequence[str]) -> None:
+    """A NUL character can name no file and mean no quantity: refused here, for every option at once."""
+    for i, tok in enumerate(argv):
+        if "\x00" in tok:
+            field = tok.split("=", 1)[0] if tok.startswith("--") else (argv[i - 1] if i else "argument")
+            sys.stderr.write(f"softbot: error: {field}: contains a NUL character\n")
+            raise SystemExit(2)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_signed_values(sys.argv[1:] if argv is None else argv))
+    items = list(sys.argv[1:] if argv is None else argv)
+    _no_nul(items)
+    args = parser.parse_args(_signed_values(items))
     try:
         code = args.func(args)
     except InputError as exc:

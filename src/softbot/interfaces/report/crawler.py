@@ -6,7 +6,6 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-
 from softbot.analyses import gait
 from softbot.interfaces.report.section import Section
 from softbot.studies import crawler_studies as cs

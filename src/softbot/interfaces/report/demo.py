@@ -1,8 +1,8 @@
 """``softbot demo``: a report folder (index.html + PNG plots) of every robot softbot models.
 
 Each robot contributes a section module listed in ``SECTIONS``; a section's ``run(out_dir)`` draws
-the numbers its study returns into ``out_dir`` and returns a ``Section``. A section that fails is reported in the index as failed, with the reason,
-and the others still run.
+the numbers its study returns into ``out_dir`` and returns a ``Section``. A section that fails is
+reported in the index as failed, with the reason, and the others still run.
 """
 
 from __future__ import annotations
