@@ -27,7 +27,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -353,6 +353,42 @@ def _evaluate(ev: Any, doc: dict[str, Any], axes: list[Axis], idx: tuple[int, ..
         return None, (f"{type(exc).__name__}: {msg}" if not isinstance(exc, InputError) else msg)
 
 
+def evaluate_chunk(doc: dict[str, Any], axes: list[Axis], ev: Any, flats: list[int],
+                   on_point: Callable[[int], None] | None = None) -> dict[int, tuple[dict[str, Any] | None, str]]:
+    """The records of the points ``flats`` (flat indices into the grid of ``axes``), the evaluator's
+    batch first: what one executor task computes (module level, so a Dask worker can run it)."""
+    shape = tuple(len(a.values) for a in axes)
+    points = {flat: tuple(int(i) for i in np.unravel_index(flat, shape)) for flat in flats}
+    batched = ev.batch(doc, axes, [points[flat] for flat in flats]) if hasattr(ev, "batch") else {}
+    records: dict[int, tuple[dict[str, Any] | None, str]] = {}
+    for flat in flats:
+        records[flat] = _evaluate(ev, doc, axes, points[flat], batched.get(points[flat]))
+        if on_point is not None:
+            on_point(flat)
+    return records
+
+
+ChunkFn = Callable[..., dict[int, tuple[dict[str, Any] | None, str]]]
+
+
+class Executor(Protocol):
+    """Where a sweep's chunks are computed: ``map`` calls ``fn(doc, axes, ev, part, on_point)`` for
+    every part and yields each part's records as it finishes (in any order). ``on_point`` is for an
+    in-process executor's per-point progress; one that runs elsewhere passes None."""
+
+    def map(self, fn: ChunkFn, doc: dict[str, Any], axes: list[Axis], ev: Any, parts: list[list[int]],
+            on_point: Callable[[int], None] | None) -> Iterator[dict[int, tuple[dict[str, Any] | None, str]]]: ...
+
+
+class InProcess:
+    """The default executor: the chunks one after the other, in this process."""
+
+    def map(self, fn: ChunkFn, doc: dict[str, Any], axes: list[Axis], ev: Any, parts: list[list[int]],
+            on_point: Callable[[int], None] | None) -> Iterator[dict[int, tuple[dict[str, Any] | None, str]]]:
+        for part in parts:
+            yield fn(doc, axes, ev, part, on_point)
+
+
 def run_sweep(
     doc: dict[str, Any],
     axes: list[Axis],
@@ -363,10 +399,13 @@ def run_sweep(
     inner: Axis | None = None,
     store: PointStore | None = None,
     chunk: int = CHUNK,
+    executor: Executor | None = None,
 ) -> SweepResult:
     """Every point of the grid of ``axes`` through ``outputs`` (default: the robot kind's). With a
     ``store``, the points it holds are not computed again, and each finished chunk of ``chunk`` points
-    is kept in it before the next starts (``--resume``); the result is the same either way."""
+    is kept in it as it arrives (``--resume``); the result is the same either way. ``executor``
+    computes the chunks (default ``InProcess``; ``softbot.interfaces.dask_sweep`` on a Dask cluster):
+    the chunks, and so the batches and the values, are the same whichever computes them."""
     shape = tuple(len(a.values) for a in axes)
     n = int(math.prod(shape))
     if n == 0:
@@ -394,21 +433,25 @@ def run_sweep(
             failed[points[flat]], reasons[points[flat]] = True, why
     todo = [flat for flat in range(n) if flat not in kept]
     count = n - len(todo)
+    ticked: set[int] = set()
+
+    def tick(flat: int) -> None:
+        nonlocal count
+        ticked.add(flat)
+        count += 1
+        if progress is not None:
+            progress(count, n)
+
+    parts = [todo[start:start + chunk] for start in range(0, len(todo), chunk)]
     fresh: dict[int, tuple[dict[str, Any] | None, str]] = {}
-    for start in range(0, len(todo), chunk):
-        part = todo[start:start + chunk]
-        batched = ev.batch(doc, axes, [points[flat] for flat in part]) if hasattr(ev, "batch") else {}
-        records: dict[int, tuple[dict[str, Any] | None, str]] = {}
-        for flat in part:
-            idx = points[flat]
-            records[flat] = _evaluate(ev, doc, axes, idx, batched.get(idx))
-            if records[flat][0] is None:
-                failed[idx], reasons[idx] = True, records[flat][1]
-            count += 1
-            if progress is not None:
-                progress(count, n)
+    for records in (executor or InProcess()).map(evaluate_chunk, doc, axes, ev, parts, tick):
+        for flat, (out, why) in records.items():
+            if out is None:
+                failed[points[flat]], reasons[points[flat]] = True, why
+            if flat not in ticked:  # computed elsewhere: counted as its chunk arrives
+                tick(flat)
         if store is not None:
-            store.keep(records)  # kept before the next chunk starts: an interruption loses at most one chunk
+            store.keep(records)  # kept as it arrives: an interruption loses only the chunks in flight
         fresh.update(records)
     results: dict[tuple[int, ...], dict[str, Any]] = {}
     for flat in range(n):  # in point order, as an uninterrupted run meets them

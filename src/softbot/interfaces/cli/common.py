@@ -116,3 +116,42 @@ def _fmt(v: Any) -> str:
 def check_png_path(path: str | None, field: str = "--plot") -> None:
     if path is not None and not path.lower().endswith(".png"):
         raise InputError(field, f"{path!r} must end in .png")
+
+
+def add_device_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--device", choices=("cpu", "gpu"),
+                   help="where JAX computes: cpu (forced), or gpu (a CUDA device; refused when JAX sees none). "
+                        "Default: JAX's own choice")
+
+
+def select_device(name: str | None) -> None:
+    """Put JAX on ``name`` before any compute: ``cpu`` forces its CPU backend; ``gpu`` needs a CUDA device
+    and is refused (InputError, exit 2) when JAX sees none. None leaves JAX's default."""
+    if name is None:
+        return
+    if name not in ("cpu", "gpu"):
+        raise InputError("--device", f"{name!r} must be cpu or gpu")
+    import os
+
+    import jax
+
+    if name == "cpu":
+        os.environ["JAX_PLATFORMS"] = "cpu"  # and for the processes this one starts (Dask workers)
+        jax.config.update("jax_platforms", "cpu")
+        jax.config.update("jax_default_device", jax.devices("cpu")[0])
+        return
+    try:
+        gpus = jax.devices("gpu")
+    except RuntimeError:
+        gpus = []
+    if not gpus:
+        raise InputError("--device", "gpu asked for, but JAX sees no CUDA device (install jax[cuda12] on a "
+                                     "machine with one, or use --device cpu)")
+    jax.config.update("jax_default_device", gpus[0])
+
+
+def add_cluster_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="compute the chunks on a local Dask cluster of N worker processes (1 thread each)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="compute the chunks on the running Dask cluster at this scheduler address")

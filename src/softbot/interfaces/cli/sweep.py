@@ -7,12 +7,15 @@ import sys
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.common import (
+    add_cluster_options,
+    add_device_option,
     add_output_options,
     add_set_option,
     check_png_path,
     parse_sets,
     print_json,
     print_table,
+    select_device,
 )
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.kinds import check_kind
@@ -39,6 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "as they are computed) are not computed again")
     p.add_argument("--chunk", type=int, default=256, metavar="N",
                    help="points computed and kept together (default 256): an interruption loses at most one chunk")
+    add_cluster_options(p)
+    add_device_option(p)
     add_set_option(p)
     add_output_options(p)
     p.set_defaults(func=run)
@@ -56,8 +61,12 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--resume", "needs --out: the interrupted run's points are kept beside its output")
     if args.chunk < 1:
         raise InputError("--chunk", f"must be at least 1, got {args.chunk}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"must be at least 1, got {args.workers}")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
     check_kind(doc)  # an unknown kind is refused before any work
+    select_device(args.device)
+    from softbot.interfaces.dask_sweep import cluster
     from softbot.studies import sweep as sw
 
     axes = [sw.parse_axis(doc, item) for item in args.over]
@@ -75,8 +84,9 @@ def run(args: argparse.Namespace) -> int:
             kept = len(store.finished())
             sys.stderr.write(f"softbot sweep: resuming: {kept} of {n} points kept, {n - kept} to compute\n")
     try:
-        result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json), peak=peak, peak_of=args.peak_of,
-                              store=store, chunk=args.chunk)
+        with cluster(args.workers, args.scheduler) as executor:
+            result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json), peak=peak, peak_of=args.peak_of,
+                                  store=store, chunk=args.chunk, executor=executor)
     except KeyboardInterrupt:
         kept = len(store.finished()) if store is not None else 0
         where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \

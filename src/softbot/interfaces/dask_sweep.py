@@ -1,0 +1,84 @@
+"""A sweep's chunks computed on a Dask cluster (``softbot sweep ... --workers N | --scheduler ADDR``).
+
+``DaskExecutor`` is an executor of ``softbot.studies.sweep.run_sweep``: one task per chunk (the same
+chunks as ``--chunk``, so the batches and the values equal the in-process run's bit for bit), each
+result handed back as it completes, so the sweep keeps every finished chunk in its store at once.
+A worker that dies takes only its running tasks with it: the scheduler runs them again elsewhere
+(``retries`` and the scheduler's own rescheduling of a lost worker's tasks), and the store only ever
+receives whole chunks, so no point is lost or kept twice.
+
+``cluster(workers, scheduler)`` opens what the options ask for: a ``LocalCluster`` of ``workers``
+processes with one thread each, on 127.0.0.1 with no dashboard, or a client of the running scheduler
+at ``scheduler``. Dask is imported here only: the default in-process path never loads it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from softbot.errors import InputError
+
+RETRIES = 3  # a chunk's task is run again this often when its worker dies or it raises
+
+
+@dataclass
+class DaskExecutor:
+    """``run_sweep``'s executor on a ``distributed.Client``: one task per chunk, results as they come."""
+
+    client: Any
+    retries: int = RETRIES
+
+    def map(self, fn: Callable[..., Any], doc: dict[str, Any], axes: list[Any], ev: Any,
+            parts: list[list[int]], on_point: Callable[[int], None] | None
+            ) -> Iterator[dict[int, tuple[dict[str, Any] | None, str]]]:
+        from distributed import as_completed
+
+        if not parts:
+            return
+        # the document, axes and evaluator travel with each task (a few kB): scattered data would be
+        # lost with the worker that holds it, a task's own arguments never are
+        futures = [self.client.submit(fn, doc, axes, ev, part, None, retries=self.retries, pure=False)
+                   for part in parts]
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+                fut.release()
+        finally:
+            for fut in futures:  # an interrupted sweep leaves no task running for it
+                fut.cancel()
+
+
+@contextlib.contextmanager
+def cluster(workers: int | None, scheduler: str | None, env: dict[str, str] | None = None
+            ) -> Iterator[DaskExecutor | None]:
+    """The executor the options ask for (None: in process); the cluster is closed on leaving."""
+    if workers is None and scheduler is None:
+        yield None
+        return
+    if workers is not None and scheduler is not None:
+        raise InputError("--workers", "give --workers (a local cluster) or --scheduler (a running one), not both")
+    if workers is not None and workers < 1:
+        raise InputError("--workers", f"must be at least 1, got {workers}")
+    if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        raise InputError("--scheduler", f"{scheduler!r} must be an address such as tcp://HOST:PORT")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # a restarted worker is not the user's error
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
+        try:
+            yield DaskExecutor(client)
+        finally:
+            client.close()
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, env=env or {}) as lc, Client(lc) as client:
+        yield DaskExecutor(client)
