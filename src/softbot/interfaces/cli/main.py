@@ -27,6 +27,7 @@ COMMANDS: list[str] = [
     "response",
     "walk",
     "sweep",
+    "design_robot",  # until softbot design ROBOT.toml dispatches to it (the design merge)
     "fit",
     "reproduce",
     "demo",

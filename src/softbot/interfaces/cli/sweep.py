@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.write(f"softbot sweep: resuming: {kept} of {n} points kept, {n - kept} to compute\n")
     try:
         with cluster(args.workers, args.scheduler) as executor:
-            result = sw.run_sweep(doc, axes, progress=_progress_bar(args.json), peak=peak, peak_of=args.peak_of,
+            result = sw.run_sweep(doc, axes, progress=progress_bar(), peak=peak, peak_of=args.peak_of,
                                   store=store, chunk=args.chunk, executor=executor)
     except KeyboardInterrupt:
         kept = len(store.finished()) if store is not None else 0
@@ -132,14 +132,15 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(quiet_stdout: bool):  # type: ignore[no-untyped-def]
+def progress_bar(desc: str = "sweep"):  # type: ignore[no-untyped-def]
+    """A ``run_sweep`` progress callback drawing a bar on stderr (stdout stays the answer's)."""
     from tqdm import tqdm
 
     bar: dict[str, tqdm] = {}
 
     def update(done: int, total: int) -> None:
         if "b" not in bar:
-            bar["b"] = tqdm(total=total, desc="sweep", unit="pt", file=sys.stderr, leave=False)
+            bar["b"] = tqdm(total=total, desc=desc, unit="pt", file=sys.stderr, leave=False)
         bar["b"].update(1)
         if done == total:
             bar["b"].close()

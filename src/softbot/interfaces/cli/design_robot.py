@@ -1,0 +1,103 @@
+"""``softbot design ROBOT.toml --maximize OUTPUT | --minimize OUTPUT --free NAME=LOW:HIGH[,...]
+[--choose NAME=a,b,c ...]``: the design of any robot file that makes one of its outputs best.
+
+``add_arguments(p)`` and ``run(args)`` are what ``softbot design`` dispatches to for a robot file;
+``register`` makes them a command of their own (``design-robot``) until then.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from softbot.errors import InputError
+from softbot.interfaces.cli.common import (
+    add_cluster_options,
+    add_device_option,
+    add_output_options,
+    add_set_option,
+    check_png_path,
+    parse_sets,
+    print_flags,
+    print_json,
+    print_table,
+    select_device,
+)
+from softbot.interfaces.cli.sweep import progress_bar
+from softbot.robotfile.document import load_robot_file, with_values
+from softbot.studies.kinds import check_kind
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("design-robot", help="the design of a robot file that maximizes or minimizes one output")
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", metavar="ROBOT.toml")
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument("--maximize", metavar="OUTPUT", help="the output to make largest (e.g. speed_mm_s)")
+    goal.add_argument("--minimize", metavar="OUTPUT", help="the output to make smallest (e.g. f1_hz)")
+    p.add_argument("--free", action="append", default=[], metavar="NAME=LOW:HIGH",
+                   help="a field free in a range, with its unit (e.g. leg_length=40:70mm,leg_angle=30:75deg); "
+                        "repeatable")
+    p.add_argument("--choose", action="append", default=[], metavar="NAME=a,b,c",
+                   help="a field chosen from a list of values (e.g. spike_angle=30,40,50,60deg); repeatable")
+    p.add_argument("--samples", type=int, default=9, metavar="N",
+                   help="grid values per free range in the exploration (default 9)")
+    p.add_argument("--starts", type=int, default=3, metavar="K",
+                   help="local refinements, from the K best explored points (default 3)")
+    p.add_argument("--max-evals", type=int, default=80, metavar="N",
+                   help="point evaluations per refinement (default 80)")
+    p.add_argument("--chunk", type=int, default=256, metavar="N", help="exploration points per chunk (default 256)")
+    add_cluster_options(p)
+    add_device_option(p)
+    add_set_option(p)
+    add_output_options(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    objective = args.maximize or args.minimize
+    if not objective:
+        raise InputError("--maximize", "give the output to make best: --maximize OUTPUT or --minimize OUTPUT")
+    if not args.free and not args.choose:
+        raise InputError("--free", "give at least one free range (--free NAME=LOW:HIGH) or choice (--choose)")
+    for name in ("samples", "starts", "max_evals", "chunk"):
+        if getattr(args, name) < 1:
+            raise InputError(f"--{name.replace('_', '-')}", f"must be at least 1, got {getattr(args, name)}")
+    doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
+    check_kind(doc)
+    select_device(args.device)
+    from softbot.interfaces.dask_sweep import cluster
+    from softbot.studies import design_robot as dr
+
+    free = [dr.parse_free(doc, item) for text in args.free for item in dr.split_items(text)]
+    choices = [dr.parse_choice(doc, item) for text in args.choose for item in dr.split_items(text)]
+    bar = progress_bar("exploring")
+    with cluster(args.workers, args.scheduler) as executor:
+        result = dr.design(doc, objective, free, choices, maximize=args.maximize is not None,
+                           samples=args.samples, starts=args.starts, max_evals=args.max_evals,
+                           executor=executor, chunk=args.chunk, progress=None if args.json else bar)
+    if args.plot:
+        from softbot.interfaces.plots_design_robot import plot_design
+
+        plot_design(result, args.plot)
+    if args.json:
+        print_json(result.to_json())
+        return 0
+    unit = result.landscape.unit(objective)
+    rows: list[list[object]] = [[name, v, u] for name, (v, u) in result.optimum_shown().items()]
+    rows.append([f"{objective} ({result.sense})", result.value, unit])
+    print_table(["field", "optimum", "unit"], rows, title=f"design: {result.robot}")
+    for r in result.refinements:
+        where = ", ".join(f"{f.name}={f.shown(x):.6g}{f.unit}" for f, x in zip(result.free, r.end, strict=True))
+        print(f"refined to {where or 'the choice'}: {objective} = {r.value:.6g} {unit} "
+              f"({r.evaluations} evaluations, {'converged' if r.converged else 'not converged: ' + r.message})")
+    print(f"{result.evaluations} evaluations; converged: {'yes' if result.converged else 'no'}; verified at the "
+          "optimum by the kind's point evaluation")
+    print_flags(result.flags)
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
