@@ -206,16 +206,17 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
     grid_axes = [si_axis(doc, f.path, np.linspace(f.lo, f.hi, samples), f.unit or "dimensionless")
                  if f.si_unit else _plain_axis(f, samples) for f in free]
     grid_axes = [Axis(f.name, a.path, a.values, a.unit, a.texts) for f, a in zip(free, grid_axes, strict=True)]
+    goal = "--maximize" if maximize else "--minimize"
+    _check_objective(ev, doc, objective, goal)  # before the exploration, not after it
     land = run_sweep(doc, grid_axes + choices, outputs=ev, executor=executor, chunk=chunk, progress=progress)
     if objective not in land.outputs:
         have = ", ".join(land.outputs) or "none (every point failed)"
-        raise InputError("--maximize" if maximize else "--minimize",
-                         f"no output {objective!r} for this robot; outputs: {have}")
+        raise InputError(goal, f"no output {objective!r} for this robot; outputs: {have}")
     if objective in land.bool_outputs:
-        raise InputError("--maximize" if maximize else "--minimize", f"output {objective!r} is a yes/no answer")
+        raise InputError(goal, f"output {objective!r} is a yes/no answer")
     vals = np.asarray(land.outputs[objective], float)
     if vals.ndim != len(land.axes):
-        raise InputError("--maximize" if maximize else "--minimize", f"output {objective!r} is not a number")
+        raise InputError(goal, f"output {objective!r} is not a number")
     finite = np.isfinite(vals)
     if not finite.any():
         reason = next((str(r) for r in land.reasons.ravel() if r), "")
@@ -265,6 +266,19 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         landscape=land, refinements=refinements, evaluations=int(vals.size + len(cache) - len(refinements)),
         converged=bool(best.converged and math.isfinite(value)), flags=tuple(flags), method=method,
     )
+
+
+def _check_objective(ev: KindOutputs, doc: dict[str, Any], objective: str, goal: str) -> None:
+    """Refuse an output the robot does not have, from one evaluation of the file as it is (where that
+    fails, the exploration's outputs decide)."""
+    try:
+        out = ev.point(doc)
+    except Exception:
+        return
+    if objective not in out:
+        raise InputError(goal, f"no output {objective!r} for this robot; outputs: {', '.join(out)}")
+    if isinstance(out[objective], bool | np.bool_):
+        raise InputError(goal, f"output {objective!r} is a yes/no answer")
 
 
 def _plain_axis(f: Free, samples: int) -> Axis:
