@@ -143,16 +143,19 @@ def test_the_default_path_never_imports_dask(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
 
 
-def test_cli_sweep_with_two_workers_writes_the_in_process_file(tmp_path: Path) -> None:
+def test_cli_sweep_with_two_workers_writes_the_in_process_file(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from softbot.interfaces.cli.main import main
+
+    over = [str(ROBOT), "--over", "mass_x=20:80:20mm", "--over", "thickness=0,1mm", "--chunk", "3", "--json"]
+    assert main(["sweep", *over, "--out", str(tmp_path / "a.nc")]) == 0
+    ref = capsys.readouterr().out
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
-    base = [sys.executable, "-m", "softbot.interfaces.cli.main", "sweep", str(ROBOT), "--over",
-            "mass_x=20:80:20mm", "--over", "thickness=0,1mm", "--chunk", "3", "--json"]
-    r1 = subprocess.run([*base, "--out", str(tmp_path / "a.nc")], capture_output=True, text=True, env=env,
-                        timeout=300)
-    r2 = subprocess.run([*base, "--out", str(tmp_path / "b.nc"), "--workers", "2"], capture_output=True,
-                        text=True, env=env, timeout=300)
-    assert r1.returncode == 0 and r2.returncode == 0, r2.stderr
-    assert r1.stdout == r2.stdout
+    r = subprocess.run([sys.executable, "-m", "softbot.interfaces.cli.main", "sweep", *over,
+                        "--out", str(tmp_path / "b.nc"), "--workers", "2"],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == ref
     assert not (tmp_path / "b.nc.parts").exists()
     import xarray as xr
 

@@ -20,16 +20,17 @@ stopped it) or when the verification did not reproduce the search's value.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from softbot.errors import InputError
-from softbot.results import Flag, dataset_attrs, header
+from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.robotfile.document import with_values
 from softbot.studies.kinds import kind_module
 from softbot.studies.sweep import (
@@ -180,8 +181,7 @@ class DesignResult:
                              "message": r.message} for r in self.refinements],
             "landscape": {"axes": {a.name: [a.label(i) for i in range(len(a.values))] for a in land.axes},
                           "units": {a.name: a.unit for a in land.axes},
-                          self.objective: np.where(np.isnan(land.outputs[self.objective]), None,
-                                                   land.outputs[self.objective]).tolist(),
+                          self.objective: json_ready(land.outputs[self.objective]),  # NaN (failed) as None
                           "failed": land.failed.tolist()},
         }
 
@@ -237,8 +237,8 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         x0 = np.array([float(si_values(a)[i]) for a, i in zip(grid_axes, idx[:nf], strict=True)])
         choice = tuple(int(i) for i in idx[nf:])
         cache[(tuple(float(v) for v in x0), choice)] = float(vals[idx])
-        refinements.append(_refine(free, x0, choice, lambda x, c=choice: sign * objective_at(x, c), sign,
-                                   samples, max_evals))
+        refinements.append(_refine(free, x0, choice, functools.partial(_signed, objective_at, sign, choice),
+                                   sign, samples, max_evals))
     best = min(refinements, key=lambda r: sign * r.value)
     x_best = np.array(best.end)
     outputs = ev.point(_document(doc, free, choices, x_best, best.choice))  # the verification, afresh
@@ -258,7 +258,8 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
               f"({land.method}); refinement: bounded Nelder-Mead (SciPy) in the unit box of the free ranges "
               f"from the best {len(refinements)} grid points; verified by the kind's point evaluation")
     if not free:
-        method = f"every choice evaluated through the one sweep ({land.method}); verified by the kind's point evaluation"
+        method = (f"every choice evaluated through the one sweep ({land.method}); verified by the kind's point "
+                  "evaluation")
     return DesignResult(
         robot=land.robot, objective=objective, sense="maximize" if maximize else "minimize", free=free,
         choices=choices, optimum={f.name: float(x) for f, x in zip(free, x_best, strict=True)},
@@ -266,6 +267,11 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         landscape=land, refinements=refinements, evaluations=int(vals.size + len(cache) - len(refinements)),
         converged=bool(best.converged and math.isfinite(value)), flags=tuple(flags), method=method,
     )
+
+
+def _signed(f: Callable[[np.ndarray, tuple[int, ...]], float], sign: float, choice: tuple[int, ...],
+            x: np.ndarray) -> float:
+    return sign * f(x, choice)
 
 
 def _check_objective(ev: KindOutputs, doc: dict[str, Any], objective: str, goal: str) -> None:
