@@ -10,18 +10,7 @@ from __future__ import annotations
 import argparse
 
 from softbot.errors import InputError
-from softbot.interfaces.cli.common import (
-    add_cluster_options,
-    add_device_option,
-    add_output_options,
-    add_set_option,
-    check_png_path,
-    parse_sets,
-    print_flags,
-    print_json,
-    print_table,
-    select_device,
-)
+from softbot.interfaces.cli import common
 from softbot.interfaces.cli.sweep import progress_bar
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.kinds import check_kind
@@ -50,14 +39,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-evals", type=int, default=80, metavar="N",
                    help="point evaluations per refinement (default 80)")
     p.add_argument("--chunk", type=int, default=256, metavar="N", help="exploration points per chunk (default 256)")
-    add_cluster_options(p)
-    add_device_option(p)
-    add_set_option(p)
-    add_output_options(p)
+    common.add_cluster_options(p)
+    common.add_device_option(p)
+    common.add_set_option(p)
+    common.add_output_options(p)
 
 
 def run(args: argparse.Namespace) -> int:
-    check_png_path(args.plot)
+    common.check_png_path(args.plot)
     objective = args.maximize or args.minimize
     if not objective:
         raise InputError("--maximize", "give the output to make best: --maximize OUTPUT or --minimize OUTPUT")
@@ -66,9 +55,9 @@ def run(args: argparse.Namespace) -> int:
     for name in ("samples", "starts", "max_evals", "chunk"):
         if getattr(args, name) < 1:
             raise InputError(f"--{name.replace('_', '-')}", f"must be at least 1, got {getattr(args, name)}")
-    doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
+    doc = with_values(load_robot_file(args.robot), common.parse_sets(args.set))
     check_kind(doc)
-    select_device(args.device)
+    common.select_device(args.device)
     from softbot.interfaces.dask_sweep import cluster
     from softbot.studies import design_robot as dr
 
@@ -84,19 +73,19 @@ def run(args: argparse.Namespace) -> int:
 
         plot_design(result, args.plot)
     if args.json:
-        print_json(result.to_json())
+        common.print_json(result.to_json())
         return 0
     unit = result.landscape.unit(objective)
     rows: list[list[object]] = [[name, v, u] for name, (v, u) in result.optimum_shown().items()]
     rows.append([f"{objective} ({result.sense})", result.value, unit])
-    print_table(["field", "optimum", "unit"], rows, title=f"design: {result.robot}")
+    common.print_table(["field", "optimum", "unit"], rows, title=f"design: {result.robot}")
     for r in result.refinements:
         where = ", ".join(f"{f.name}={f.shown(x):.6g}{f.unit}" for f, x in zip(result.free, r.end, strict=True))
         print(f"refined to {where or 'the choice'}: {objective} = {r.value:.6g} {unit} "
               f"({r.evaluations} evaluations, {'converged' if r.converged else 'not converged: ' + r.message})")
     print(f"{result.evaluations} evaluations; converged: {'yes' if result.converged else 'no'}; verified at the "
           "optimum by the kind's point evaluation")
-    print_flags(result.flags)
+    common.print_flags(result.flags)
     if args.plot:
         print(f"wrote {args.plot}")
     return 0
