@@ -15,6 +15,7 @@ at ``scheduler``. Dask is imported here only: the default in-process path never 
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -60,8 +61,10 @@ def cluster(workers: int | None, scheduler: str | None, env: dict[str, str] | No
         return
     if workers is not None and scheduler is not None:
         raise InputError("--workers", "give --workers (a local cluster) or --scheduler (a running one), not both")
-    if workers is not None and workers < 1:
-        raise InputError("--workers", f"must be at least 1, got {workers}")
+    cores = os.cpu_count() or 1
+    if workers is not None and not 1 <= workers <= cores:
+        # one thread per worker: more workers than cores only share them (and each is a process)
+        raise InputError("--workers", f"must be 1 to {cores} (this machine's cores), got {workers}")
     if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
         raise InputError("--scheduler", f"{scheduler!r} must be an address such as tcp://HOST:PORT")
     import logging

@@ -173,7 +173,7 @@ class DesignResult:
                      for f in self.free},
             "choose": {c.name: {"field": c.path, "values": [c.label(i) for i in range(len(c.values))],
                                 "unit": c.unit} for c in self.choices},
-            "evaluations": self.evaluations,
+            "evaluations": self.evaluations,  # distinct designs evaluated (grid and refinements)
             "refinements": [{"choice": {c.name: c.label(i) for c, i in zip(self.choices, r.choice, strict=True)},
                              "start": {f.name: f.shown(x) for f, x in zip(self.free, r.start, strict=True)},
                              "end": {f.name: f.shown(x) for f, x in zip(self.free, r.end, strict=True)},

@@ -61,8 +61,6 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--resume", "needs --out: the interrupted run's points are kept beside its output")
     if args.chunk < 1:
         raise InputError("--chunk", f"must be at least 1, got {args.chunk}")
-    if args.workers is not None and args.workers < 1:
-        raise InputError("--workers", f"must be at least 1, got {args.workers}")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
     check_kind(doc)  # an unknown kind is refused before any work
     select_device(args.device)
