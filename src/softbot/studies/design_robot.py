@@ -116,7 +116,7 @@ class Refinement:
     start: tuple[float, ...]
     end: tuple[float, ...]
     value: float  # the objective (the output itself, not its sign-flipped form)
-    evaluations: int
+    evaluations: int  # the search's calls (a revisited point is not evaluated again)
     converged: bool
     message: str
 
@@ -136,7 +136,7 @@ class DesignResult:
     outputs: dict[str, Any]  # every output at the optimum, from the verifying evaluation
     landscape: SweepResult
     refinements: list[Refinement]
-    evaluations: int
+    evaluations: int  # model evaluations in all: the grid, the refinements, the probe and the verification
     converged: bool
     flags: tuple[Flag, ...] = ()
     method: str = ""
@@ -159,7 +159,7 @@ class DesignResult:
 
     def to_json(self) -> dict[str, Any]:
         land = self.landscape
-        return {
+        return json_ready({
             **header(self),
             "robot": self.robot,
             "objective": self.objective,
@@ -173,7 +173,7 @@ class DesignResult:
                      for f in self.free},
             "choose": {c.name: {"field": c.path, "values": [c.label(i) for i in range(len(c.values))],
                                 "unit": c.unit} for c in self.choices},
-            "evaluations": self.evaluations,  # distinct designs evaluated (grid and refinements)
+            "evaluations": self.evaluations,
             "refinements": [{"choice": {c.name: c.label(i) for c, i in zip(self.choices, r.choice, strict=True)},
                              "start": {f.name: f.shown(x) for f, x in zip(self.free, r.start, strict=True)},
                              "end": {f.name: f.shown(x) for f, x in zip(self.free, r.end, strict=True)},
@@ -183,7 +183,7 @@ class DesignResult:
                           "units": {a.name: a.unit for a in land.axes},
                           self.objective: json_ready(land.outputs[self.objective]),  # NaN (failed) as None
                           "failed": land.failed.tolist()},
-        }
+        })
 
 
 def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[Axis], maximize: bool = True,
@@ -223,11 +223,13 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         raise InputError("--free", f"no point of the exploration could be evaluated ({reason})")
     order = np.argsort(np.where(finite, sign * vals, np.inf), axis=None, kind="stable")
     nf = len(free)
-    cache: dict[tuple[Any, ...], float] = {}
+    cache: dict[tuple[Any, ...], float] = {}  # a bounded simplex revisits points on the box's faces
+    computed = [0]
 
     def objective_at(x_si: np.ndarray, choice: tuple[int, ...]) -> float:
         key = (tuple(float(v) for v in x_si), choice)
         if key not in cache:
+            computed[0] += 1
             cache[key] = _value(ev, _document(doc, free, choices, x_si, choice), objective)
         return cache[key]
 
@@ -264,7 +266,7 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         robot=land.robot, objective=objective, sense="maximize" if maximize else "minimize", free=free,
         choices=choices, optimum={f.name: float(x) for f, x in zip(free, x_best, strict=True)},
         chosen={c.name: i for c, i in zip(choices, best.choice, strict=True)}, value=value, outputs=outputs,
-        landscape=land, refinements=refinements, evaluations=int(vals.size + len(cache) - len(refinements)),
+        landscape=land, refinements=refinements, evaluations=int(vals.size + computed[0] + 2),  # + probe, check
         converged=bool(best.converged and math.isfinite(value)), flags=tuple(flags), method=method,
     )
 
