@@ -161,3 +161,19 @@ def test_cli_sweep_with_two_workers_writes_the_in_process_file(tmp_path: Path,
 
     with xr.open_dataset(tmp_path / "a.nc") as a_, xr.open_dataset(tmp_path / "b.nc") as b_:
         assert a_.identical(b_)
+
+
+def test_a_running_scheduler_and_the_design_exploration(executor: DaskExecutor) -> None:
+    from softbot.studies import design_robot as dr
+
+    doc = load_robot_file(ROBOT)
+    ref = sw.run_sweep(doc, _axes(doc), chunk=5)
+    with cluster(None, executor.client.scheduler.address) as other:  # --scheduler tcp://HOST:PORT
+        assert other is not None and other.client is not executor.client
+        _same(ref, sw.run_sweep(doc, _axes(doc), chunk=5, executor=other))
+    free = [dr.parse_free(doc, "mass_x=30:70mm")]
+    a = dr.design(doc, "f1_hz", free, [], maximize=False, samples=4, starts=1, max_evals=12)
+    b = dr.design(doc, "f1_hz", free, [], maximize=False, samples=4, starts=1, max_evals=12, executor=executor,
+                  chunk=1)
+    _same(a.landscape, b.landscape)
+    assert a.optimum == b.optimum and a.value == b.value
