@@ -189,12 +189,15 @@ class DesignResult:
 def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[Axis], maximize: bool = True,
            samples: int = SAMPLES, starts: int = STARTS, max_evals: int = MAX_EVALS,
            executor: Executor | None = None, chunk: int = 256,
-           progress: Callable[[int, int], None] | None = None) -> DesignResult:
+           progress: Callable[[int, int], None] | None = None, peak: Axis | None = None,
+           peak_of: str = "speed_mm_s") -> DesignResult:
     """The design of ``doc`` whose ``objective`` output is largest (``maximize``) or smallest over the
-    ``free`` ranges and the ``choices`` (see the module docstring)."""
+    ``free`` ranges and the ``choices`` (see the module docstring). With ``peak`` (an inner axis, e.g.
+    the drive frequency of a walking robot), each design is evaluated at its own peak of ``peak_of``
+    over it, batched as the sweep's ``--peak-over`` is."""
     if not free and not choices:
         raise InputError("--free", "give at least one free range or one choice")
-    paths = [f.path for f in free] + [c.path for c in choices]
+    paths = [f.path for f in free] + [c.path for c in choices] + ([peak.path] if peak is not None else [])
     if len(set(paths)) != len(paths):
         raise InputError("--free", "the same field is free or chosen twice")
     if samples < 2:
@@ -202,7 +205,7 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
     if starts < 1:
         raise InputError("--starts", f"must be at least 1, got {starts}")
     sign = -1.0 if maximize else 1.0
-    ev = KindOutputs(kind_module(doc))
+    ev = KindOutputs(kind_module(doc), peak, peak_of)
     grid_axes = [si_axis(doc, f.path, np.linspace(f.lo, f.hi, samples), f.unit or "dimensionless")
                  if f.si_unit else _plain_axis(f, samples) for f in free]
     grid_axes = [Axis(f.name, a.path, a.values, a.unit, a.texts) for f, a in zip(free, grid_axes, strict=True)]
@@ -256,6 +259,17 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
             flags.append(Flag("optimum_at_bound", float(x), float(edge),
                               f"{f.name} sits at the {'low' if u < EDGE else 'high'} end of its range "
                               f"({f.shown(edge):g} {f.unit}): a wider range may do better".replace(" )", ")")))
+    if peak is not None and outputs.get("peak_at_edge"):
+        pk = float(outputs.get(f"peak_{peak.name}", np.nan))
+        flags.append(Flag("peak_at_edge", pk, float(peak.values[-1]),
+                          f"at the optimum the peak of {peak_of} over {peak.name} sits at an end of "
+                          f"{peak.values[0]:g}..{peak.values[-1]:g} {peak.unit}: a wider range may do better"))
+    if outputs.get("steady") is False:
+        flags.append(Flag("not_steady", 0.0, 1.0,
+                          "the verifying walk at the optimum did not reach a steady gait (the mean steps of the "
+                          "two halves of its measured cycles differ by more than 5 %)"))
+    if peak is not None:
+        land.method = f"each design at its own peak of {peak_of} over {peak.path} ({land.method})"
     method = (f"exploration: {samples}-value grid per free range x every choice through the one sweep "
               f"({land.method}); refinement: bounded Nelder-Mead (SciPy) in the unit box of the free ranges "
               f"from the best {len(refinements)} grid points; verified by the kind's point evaluation")

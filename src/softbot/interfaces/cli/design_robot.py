@@ -32,6 +32,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "repeatable")
     p.add_argument("--choose", action="append", default=[], metavar="NAME=a,b,c",
                    help="a field chosen from a list of values (e.g. spike_angle=30,40,50,60deg); repeatable")
+    p.add_argument("--peak-over", metavar="NAME=RANGE",
+                   help="an inner axis searched at every design for the largest --peak-of (e.g. "
+                        "frequency=150:450:10Hz: each crawler driven at its own speed peak), batched for walkers")
+    p.add_argument("--peak-of", default="speed_mm_s", help="the output whose peak --peak-over finds")
     p.add_argument("--samples", type=int, default=9, metavar="N",
                    help="grid values per free range in the exploration (default 9)")
     p.add_argument("--starts", type=int, default=3, metavar="K",
@@ -63,11 +67,20 @@ def run(args: argparse.Namespace) -> int:
 
     free = [dr.parse_free(doc, item) for text in args.free for item in dr.split_items(text)]
     choices = [dr.parse_choice(doc, item) for text in args.choose for item in dr.split_items(text)]
+    peak = None
+    if args.peak_over:
+        from softbot.studies.sweep import parse_axis
+
+        try:
+            peak = parse_axis(doc, args.peak_over)
+        except InputError as exc:
+            raise InputError(exc.field.replace("--over", "--peak-over"), exc.message) from None
     bar = progress_bar("exploring")
     with cluster(args.workers, args.scheduler) as executor:
         result = dr.design(doc, objective, free, choices, maximize=args.maximize is not None,
                            samples=args.samples, starts=args.starts, max_evals=args.max_evals,
-                           executor=executor, chunk=args.chunk, progress=None if args.json else bar)
+                           executor=executor, chunk=args.chunk, progress=None if args.json else bar,
+                           peak=peak, peak_of=args.peak_of)
     if args.plot:
         from softbot.interfaces.plots_design_robot import plot_design
 
