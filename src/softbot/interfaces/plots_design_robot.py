@@ -44,7 +44,7 @@ def plot_design(result: Any, path: str) -> None:
     ncol = min(4, len(choice_idx))
     nrow = -(-len(choice_idx) // ncol)
     fig, axs = plt.subplots(nrow, ncol, figsize=(max(6.0, 4.2 * ncol), 0.6 + 3.6 * nrow), squeeze=False,
-                            layout="constrained")
+                            layout="constrained", sharey=nf == 1)
     finite = vals[np.isfinite(vals)]
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
     fx = result.free[0]
