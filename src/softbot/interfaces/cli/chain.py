@@ -9,12 +9,14 @@ from softbot.interfaces.cli.block import _print_notes
 from softbot.interfaces.cli.blockopts import add_voltage_option, overrides
 from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
+    add_device_option,
     add_output_options,
     add_set_option,
     check_png_path,
     print_flags,
     print_json,
     print_table,
+    select_device,
 )
 from softbot.robotfile.document import load_robot_file
 
@@ -32,10 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", default=None, help="tip force vector Fx,Fy,Fz in the base frame, e.g. 0,0,-0.05N")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p)
+    add_device_option(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    select_device(args.device)
     check_png_path(args.plot)
     from softbot.robotfile.chain import build_chain, read_chain
 

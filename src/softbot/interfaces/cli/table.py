@@ -8,11 +8,13 @@ from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides, parse_loads, parse_voltages
 from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
+    add_device_option,
     add_output_options,
     add_set_option,
     print_flags,
     print_json,
     print_table,
+    select_device,
 )
 from softbot.models.designs import design
 
@@ -24,10 +26,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE.csv", help="write every row to CSV (or .nc for NetCDF)")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p, plot=False)
+    add_device_option(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    select_device(args.device)
     sets = overrides(args)
     import numpy as np  # the compute layers, once the input read without them is accepted
 

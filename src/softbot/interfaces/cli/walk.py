@@ -9,6 +9,7 @@ from typing import Any
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.common import (
+    add_device_option,
     add_output_options,
     add_set_option,
     check_png_path,
@@ -16,6 +17,7 @@ from softbot.interfaces.cli.common import (
     print_json,
     print_result,
     print_table,
+    select_device,
 )
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.units import parse_quantity, parse_range
@@ -35,6 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--magnify", type=float, help="deformation magnification of the animation (default: automatic)")
     add_set_option(p)
     add_output_options(p)
+    add_device_option(p)
     p.set_defaults(func=run)
 
 
@@ -54,6 +57,7 @@ def _amplitude(args: argparse.Namespace, unit: str) -> float | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    select_device(args.device)
     import numpy as np
 
     check_png_path(args.plot)
