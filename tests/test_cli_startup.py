@@ -116,3 +116,17 @@ def test_range_refusal_imports_no_jax():
     r = _cli(["block", "--D", "0.31mm", "--L", "10mm", "--lambda1", "0.5"])
     assert r["code"] == 2 and "lambda1" in r["stderr"]
     assert "jax" not in r["loaded"] and "jaxlib" not in r["loaded"]
+
+
+def test_a_unit_parse_does_not_import_dask_yet_dask_still_imports():
+    """pint would import dask whenever it is installed (0.1-0.4 s on every refusal); softbot's pint has
+    no dask support, and dask itself (the Dask sweeps) still imports afterwards."""
+    out = _fresh(
+        "import sys\nfrom softbot.units import parse_quantity\nparse_quantity('3 mm', 'length', 'x')\n"
+        "before = 'dask' in sys.modules\nimport importlib.util\n"
+        "after = importlib.util.find_spec('dask') is not None\n"
+        "out = {'before': before, 'installed': after}"
+    )
+    assert out["before"] is False
+    if out["installed"]:
+        import dask  # noqa: F401  (importable after pint's import, in this process too)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 import threading
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
@@ -30,14 +31,30 @@ _REGISTRY: list[pint.UnitRegistry] = []
 _REGISTRY_LOCK = threading.Lock()
 
 
+def _pint() -> Any:
+    """pint, imported without its dask support: pint imports dask whenever dask is installed (softbot's
+    Dask sweeps install it), which costs 0.1-0.4 s on every unit parse, a refusal included, and softbot
+    never makes pint quantities of dask arrays. A ``None`` in ``sys.modules`` is how the import system
+    says "not available" (``importlib.util.find_spec`` then answers None); it is taken back at once."""
+    if "pint" in sys.modules:
+        return sys.modules["pint"]
+    hide = "dask" not in sys.modules
+    if hide:
+        sys.modules["dask"] = None  # type: ignore[assignment]
+    try:
+        import pint
+    finally:
+        if hide and sys.modules.get("dask", 0) is None:
+            del sys.modules["dask"]
+    return pint
+
+
 def registry() -> pint.UnitRegistry:
     """softbot's one pint registry, made on the first call."""
     if not _REGISTRY:
         with _REGISTRY_LOCK:
             if not _REGISTRY:
-                import pint
-
-                _REGISTRY.append(pint.UnitRegistry(autoconvert_offset_to_baseunit=True))
+                _REGISTRY.append(_pint().UnitRegistry(autoconvert_offset_to_baseunit=True))
     return _REGISTRY[0]
 
 
@@ -96,7 +113,7 @@ def parse_quantity(text: str | float | int, dimension: str, field: str) -> float
             raise InputError(field, f"empty; expected a {dimension} such as {_example(dimension)}")
         if not _NUMBER.match(s):
             raise InputError(field, f"{s!r} must be a number with a unit, such as {_example(dimension)}")
-        import pint
+        pint = _pint()
 
         try:
             q = _parse(s)
