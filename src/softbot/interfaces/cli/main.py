@@ -22,6 +22,7 @@ COMMANDS: list[str] = [
     "chain",
     "table",
     "grasp",
+    "design",
     "calibrate",
     "modes",
     "response",

@@ -1,0 +1,197 @@
+"""``softbot design chain`` / ``softbot design gripper``: inverse design of block robots (docs/design.md)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from softbot.errors import InputError
+from softbot.interfaces.cli.common import add_output_options, check_png_path, print_flags, print_json, print_table
+
+TARGET_HELP = ('tip target "X,Y,Z UNIT [@ VOLTAGE] [load LOAD] [dir DX,DY,DZ]" in the base frame (chain along +Z, '
+               'phi=0 bends toward +X), e.g. "12,0,38mm @ 2kV load 3g"; without @ the voltage is free (searched over '
+               '--voltage, then refined); repeatable (several voltages and loads)')
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("design", help="inverse design: chains that reach a tip target, grippers that hold an object",
+                       description="Search block designs for a goal; every answer is verified by a forward solve.")
+    dsub = p.add_subparsers(dest="design_command", required=True, parser_class=type(p))
+    c = dsub.add_parser(
+        "chain", help="the top-k chains of m table blocks that put the tip on target",
+        description="Exhaustive batched search over the coupled chain equilibria where the space allows "
+        "(chains x targets x free voltages <= --max-chains), else a beam search with its lower bound stated; "
+        "free voltages (and --custom D, L, lambda1) refined by gradient through the equilibrium; every "
+        "candidate verified by the forward path-following solve (unstable ones dropped, and said so).")
+    c.add_argument("--target", action="append", default=None, help=TARGET_HELP)
+    c.add_argument("--blocks", type=int, default=3, help="number of blocks m (default 3)")
+    c.add_argument("--from", dest="ids_from", default=None,
+                   help="candidate design IDs, e.g. 1-84 (default), 1-21,36,63")
+    c.add_argument("--phi", default=None,
+                   help="direction angles each block may take, e.g. 0,90,180,270deg (all blocks), or one group per "
+                   "block separated by ';' (0deg;90deg;0deg fixes them); default 0deg")
+    c.add_argument("--voltage", default=None, help="voltages tried for targets without @ (default 0:2.8:0.1kV)")
+    c.add_argument("--custom", action="store_true",
+                   help="refine every block's D, L, lambda1 continuously within the table's range (the validity envelope)")
+    c.add_argument("--dir-scale", default="10mm",
+                   help="length per radian weighing a direction error against a position error (default 10mm)")
+    c.add_argument("--top", type=int, default=5, help="how many designs to report (default 5)")
+    c.add_argument("--max-chains", type=int, default=2_000_000,
+                   help="largest exhaustive search (chain equilibria); beyond it a beam search (default 2000000)")
+    c.add_argument("--beam", type=int, default=2000, help="beam width of the beam search (default 2000)")
+    add_output_options(c)
+    c.set_defaults(func=run_chain)
+    g = dsub.add_parser(
+        "gripper", help="finger designs, finger count, base placement and voltage that hold an object with margin",
+        description="A batched screen of every finger of --blocks blocks from --from at every base angle, then "
+        "forward grasp solves of the best; only candidates whose forward solve holds the object with the "
+        "asked safety factor are reported.")
+    g.add_argument("--object-mass", default="8g", help="object mass (default 8g)")
+    g.add_argument("--object-width", default="20mm", help="object width between the faces (default 20mm)")
+    g.add_argument("--friction", default="0.5", help="fingertip-object friction coefficient (default 0.5)")
+    g.add_argument("--safety", default="1.1", help="required safety factor on F_req = W/(N_f mu) (default 1.1)")
+    g.add_argument("--blocks", type=int, default=2, help="blocks per finger (default 2)")
+    g.add_argument("--from", dest="ids_from", default="29-42",
+                   help="candidate design IDs (default 29-42: D = 0.44 mm, L = 10-12.5 mm)")
+    g.add_argument("--fingers", default="2", help="finger counts to try, e.g. 2,3 (default 2)")
+    g.add_argument("--base-angle", default="45deg", help="base angles to try, e.g. 35:55:10deg (default 45deg)")
+    g.add_argument("--base-gap", default="auto", help="base gaps to try, e.g. 50,55mm, or auto (default)")
+    g.add_argument("--voltage", default="0:2.8:0.05kV", help="voltage ramp (default 0:2.8:0.05kV)")
+    g.add_argument("--top", type=int, default=3, help="how many designs to report (default 3)")
+    g.add_argument("--verify", type=int, default=None, help="screened candidates solved forward (default 3 x --top)")
+    add_output_options(g)
+    g.set_defaults(func=run_gripper)
+
+
+def _positive(value: int, field: str, low: int = 1, high: int | None = None) -> int:
+    if value < low or (high is not None and value > high):
+        rng = f">= {low}" if high is None else f"{low} to {high}"
+        raise InputError(field, f"must be {rng}, got {value}")
+    return value
+
+
+def run_chain(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    from softbot.robotfile.chain import voltage_ramp
+    from softbot.studies.design_inputs import parse_id_set, parse_phi_choices, parse_targets
+    from softbot.units import parse_quantity
+
+    targets = parse_targets(args.target)
+    m = _positive(args.blocks, "--blocks", 1, 8)
+    top = _positive(args.top, "--top", 1, 100)
+    _positive(args.beam, "--beam")
+    _positive(args.max_chains, "--max-chains")
+    ids = parse_id_set(args.ids_from)
+    phis = parse_phi_choices(args.phi, m)
+    grid = voltage_ramp(args.voltage or "0:2.8:0.1kV")
+    if grid[-1] > 2.8e3:
+        raise InputError("--voltage", "must stay within 0 to 2.8 kV (the calibrated range)")
+    dir_scale = parse_quantity(args.dir_scale, "length", "--dir-scale")
+    if dir_scale < 0:
+        raise InputError("--dir-scale", f"must be >= 0, got {args.dir_scale!r}")
+    from softbot.studies.design_chain import design_chain  # JAX: once the input is accepted
+
+    r = design_chain(targets, m, ids, phis, grid, top_k=top, custom=args.custom, dir_scale=dir_scale,
+                     max_chains=args.max_chains, beam=args.beam)
+    if args.plot:
+        from softbot.interfaces.plots_design import plot_chain_designs
+
+        plot_chain_designs(args.plot, r)
+    if args.json:
+        print_json(r.to_json())
+        return 0
+    _print_chain(r)
+    return 0
+
+
+def _print_chain(r: Any) -> None:
+    import numpy as np
+
+    rows = []
+    for k, d in enumerate(r.designs):
+        blocks = ",".join(map(str, d.ids)) if not r.custom else "; ".join(
+            f"{b['D'] * 1e3:.3f}/{b['L'] * 1e3:.2f}/{b['lambda1']:.3f}" for b in d.blocks)
+        rows.append([k + 1, blocks, ",".join(f"{np.degrees(p):g}" for p in d.phi),
+                     ",".join(f"{v / 1e3:.4g}" for v in d.voltages), d.error * 1e3, d.search_error * 1e3, d.stable])
+    head = ["rank", "D/L/lambda1 (mm, mm, -)" if r.custom else "ids (base to tip)", "phi deg", "voltage kV",
+            "error mm", "search error mm", "stable"]
+    print_table(head, rows, title=f"design chain: {len(r.targets)} target(s), {r.search} search")
+    if r.search == "exhaustive":
+        print(f"searched all {r.space} chains ({r.evaluated} coupled equilibria) in {r.seconds:.3g} s")
+    else:
+        gap = "none pruned: the search was exhaustive" if r.pruned == 0 else (
+            f"smallest bound of a pruned prefix {r.bound * 1e3:.4g} mm (unloaded block angles), gap "
+            f"{r.gap * 1e3:.4g} mm")
+        print(f"beam search over {r.space} chains ({r.evaluated} coupled equilibria, {r.pruned} prefixes pruned); "
+              f"{gap}; {r.seconds:.3g} s")
+    print("errors are those of the verified forward solve (sweep_chain from 0 V)")
+    for why in r.dropped:
+        print(f"dropped {why}")
+    if not r.designs:
+        print("no design found with a stable forward solve")
+    print_flags(r.flags)
+
+
+def run_gripper(args: argparse.Namespace) -> int:
+    check_png_path(args.plot)
+    import numpy as np
+
+    from softbot.robotfile.chain import voltage_ramp
+    from softbot.studies.design_inputs import parse_id_set
+    from softbot.units import parse_quantity, parse_range
+
+    mass = parse_quantity(args.object_mass, "mass", "--object-mass")
+    width = parse_quantity(args.object_width, "length", "--object-width")
+    mu = parse_quantity(args.friction, "dimensionless", "--friction")
+    safety = parse_quantity(args.safety, "dimensionless", "--safety")
+    for v, f in ((mass, "--object-mass"), (width, "--object-width"), (mu, "--friction")):
+        if not v > 0:
+            raise InputError(f, f"must be > 0, got {v:g}")
+    if not safety >= 1:
+        raise InputError("--safety", f"must be >= 1, got {safety:g}")
+    m = _positive(args.blocks, "--blocks", 2, 4)
+    top = _positive(args.top, "--top", 1, 50)
+    ids = parse_id_set(args.ids_from)
+    try:
+        fingers = [int(x) for x in str(args.fingers).split(",")]
+    except ValueError:
+        raise InputError("--fingers", f"{args.fingers!r} must be finger counts, e.g. 2,3") from None
+    for n in fingers:
+        _positive(n, "--fingers", 1, 8)
+    betas = parse_range(args.base_angle, "angle", "--base-angle")
+    if np.any((betas < 0) | (betas >= np.pi / 2)):
+        raise InputError("--base-angle", f"must be in [0, 90) deg, got {args.base_angle!r}")
+    gaps: list[float | None]
+    if str(args.base_gap).strip() == "auto":
+        gaps = [None]
+    else:
+        gv = parse_range(args.base_gap, "length", "--base-gap")
+        if np.any(gv <= 0):
+            raise InputError("--base-gap", f"must be > 0, got {args.base_gap!r}")
+        gaps = [float(x) for x in gv]
+    volts = voltage_ramp(args.voltage)
+    if args.verify is not None:
+        _positive(args.verify, "--verify")
+    from softbot.studies.design_gripper import design_gripper
+
+    r = design_gripper(mass, width, mu, safety, ids, m, fingers, [float(b) for b in betas], gaps, volts,
+                       top_k=top, verify=args.verify)
+    if args.plot:
+        from softbot.interfaces.plots_design import plot_gripper_designs
+
+        plot_gripper_designs(args.plot, r)
+    if args.json:
+        print_json(r.to_json())
+        return 0
+    rows = [[k + 1, ",".join(map(str, d.ids)), d.n_fingers, np.degrees(d.base_angle), d.base_gap * 1e3,
+             d.voltage / 1e3, d.grasp_force, d.required_force, 100 * d.margin] for k, d in enumerate(r.designs)]
+    print_table(["rank", "ids", "fingers", "base angle deg", "base gap mm", "voltage kV", "grasp force N",
+                 "required N", "margin %"], rows,
+                title=f"design gripper: {mass * 1e3:g} g, {width * 1e3:g} mm, mu={mu:g}, safety {safety:g}")
+    print(f"screened {r.screened} fingers x base angles; {r.verified} forward grasp solves; {r.seconds:.3g} s")
+    print("each design's force is its forward grasp solve on the ramp ending at its voltage")
+    for why in r.rejected:
+        print(f"rejected {why}")
+    if not r.designs:
+        print("no candidate holds the object with the asked margin")
+    return 0
