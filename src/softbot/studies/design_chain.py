@@ -10,9 +10,12 @@ The search, in three steps, each exact for what it claims:
    (``exhaustive``). Otherwise a **beam search** grows chains base to tip, keeping the ``beam`` best
    prefixes by a lower bound on the final error: a prefix's end point E (its blocks at their unloaded
    angles) can reach no closer to a target than |p − E| − R, R the summed centreline lengths of the
-   blocks still to come (a chord is never longer than its arc). The smallest bound of a pruned prefix
-   is reported: if the best error found is below it, no pruned chain can beat it. The bound is that of
-   the unloaded block angles; weights and tip loads move the blocks, so it is reported as such.
+   blocks still to come (a chord is never longer than its arc). E is the prefix's coupled equilibrium
+   with the blocks still to come lumped as a weight at its end (their mass, plus the tip load). The
+   smallest bound of a pruned prefix is reported: if the best error found is below it, no pruned chain
+   can beat it. The bound is exact for the reach; E is exact for the prefix with the lumped weight, not
+   for the full chain (whose later blocks hang off the prefix at their own centroids), so the bound is
+   reported as that of this model.
 2. **Continuous refinement** of free voltages (and, with ``custom``, every block's D, L, λ1 within the
    table's range, the calibrated envelope) by least squares, with the Jacobian through the equilibrium
    by implicit differentiation (θ̂ = θ* − H⁻¹ ∇U(θ*, x) with θ*, H held: exact at θ*, as in
@@ -221,9 +224,6 @@ def _exhaustive(table: blk.BlockParams, sp: _Space, m: int, keep: int,
     return index[top], phi[top], volts[top], err2[top], len(index)
 
 
-_prefix_points = jax.jit(jax.vmap(ch.points))
-
-
 def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
           batch_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, float, int]:
     """Beam search over prefixes, ranked by the reach lower bound; returns the kept chains and the
@@ -235,6 +235,8 @@ def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
     th0 = {float(v): np.asarray(unloaded_angles(table, jnp.asarray(float(v)))) for v in vset}
     reach = max(float(np.max(np.asarray(ch.centreline_length(jnp.asarray(th0[float(v)]), table)))) for v in vset)
     reach = max(reach, float(np.max(np.asarray(table.L + 2 * table.L_rigid))))
+    mass = float(np.max(np.asarray(table.block_mass)))
+    chord = float(np.median(np.asarray(table.L + 2 * table.L_rigid)))
     prefixes_i = np.zeros((1, 0), dtype=np.int64)
     prefixes_p = np.zeros((1, 0))
     pruned = np.inf
@@ -254,17 +256,24 @@ def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
             return idx[top], ph[top], volts[top], err2[top], evaluated, pruned, n_pruned
         lb2 = np.zeros(len(idx))
         rest = (m - j - 1) * reach
+        lumped = (m - j - 1) * mass * blk.G  # the blocks still to come, as a weight at the prefix's end
+        typical = (m - j - 1) * chord
+        hsum = np.zeros(len(idx))
         for t, vs in zip(sp.targets, volts_all, strict=True):
             best = np.full(len(idx), np.inf)
+            h = np.full(len(idx), np.inf)
             for v in vs:
-                th = th0[float(v)][idx]
-                blocks = jax.tree_util.tree_map(lambda a, idx=idx: a[idx], table)
-                chains = ch.Chain(blocks=blocks, phi=jnp.asarray(ph), gravity_dir=jnp.tile(jnp.array([0.0, 0, -1]),
-                                  (len(idx), 1)), base_rotation=jnp.tile(jnp.eye(3), (len(idx), 1, 1)))
-                tips = np.asarray(_prefix_points(jnp.asarray(th), chains)[0][:, -1])
-                best = np.minimum(best, np.maximum(0.0, np.linalg.norm(tips - t.position, axis=1) - rest) ** 2)
+                r = solve_design_chains(table, idx, ph, float(v), t.load + lumped, batch_size=batch_size)
+                evaluated += len(idx)
+                dist = np.linalg.norm(np.asarray(r.tip) - t.position, axis=1)
+                d = np.maximum(0.0, dist - rest) ** 2
+                best = np.minimum(best, np.where(np.asarray(r.ok), d, np.inf))
+                # ties of the bound (every prefix within reach) are ordered by how well the distance left
+                # matches the typical length of the blocks to come: a heuristic, never part of the bound
+                h = np.minimum(h, np.where(np.asarray(r.ok), (dist - typical) ** 2, np.inf))
             lb2 += best
-        order = np.argsort(lb2, kind="stable")
+            hsum += h
+        order = np.lexsort((hsum, lb2))
         if len(order) > beam:
             pruned = min(pruned, float(np.sqrt(lb2[order[beam]] / len(sp.targets))))
             n_pruned += len(order) - beam
@@ -371,9 +380,10 @@ def _refine(blocks: list[dict[str, float]], phi: np.ndarray, volts: np.ndarray, 
     def args(x: np.ndarray) -> tuple:
         return (jnp.asarray(x), thetas(x), vj, dl0, phj, pos, dirs, loads, jnp.asarray(sp.dir_scale))
 
-    sol = least_squares(lambda x: np.asarray(_residual_j(*args(x), **statics)), x0a,
-                        jac=lambda x: np.asarray(_jacobian_j(*args(x), **statics)),
-                        bounds=(lo, hi), method="trf", xtol=1e-10, ftol=1e-12, max_nfev=40)
+    # residuals in mm: in metres the gradient of a µm-sized residual is below any sensible gtol
+    sol = least_squares(lambda x: 1e3 * np.asarray(_residual_j(*args(x), **statics)), x0a,
+                        jac=lambda x: 1e3 * np.asarray(_jacobian_j(*args(x), **statics)),
+                        bounds=(lo, hi), method="trf", xtol=1e-12, ftol=1e-14, gtol=1e-14, max_nfev=40)
     v, dl = _unpack(jnp.asarray(sol.x), vj, dl0, free_v, custom)
     new_blocks = [dict(zip(_NAMES, (float(a) for a in np.asarray(dl[i])), strict=True)) for i in range(len(blocks))] \
         if custom else blocks

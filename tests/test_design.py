@@ -1,0 +1,151 @@
+"""``softbot design chain`` / ``design gripper``: planted designs come back first, every answer is verified by
+a forward solve, bad targets are refused before JAX is imported."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from softbot.analyses.bending import solve_chain, sweep_chain
+from softbot.analyses.chain_batch import ldl_solve, solve_design_chains
+from softbot.analyses.grasp import grasp
+from softbot.components import dea_block as blk
+from softbot.interfaces.cli.main import main
+from softbot.models.chain import make_chain
+from softbot.models.designs import design
+from softbot.models.gripper import Gripper, make_finger
+from softbot.results import Result, dumps
+from softbot.studies.chain_outputs import path_to
+from softbot.studies.design_chain import design_chain, design_table
+from softbot.studies.design_gripper import design_gripper
+from softbot.studies.design_inputs import parse_target
+from test_cli_startup import _cli
+
+IDS = [4, 21, 35, 36, 63]  # a subset of the table keeps the searches fast
+
+
+def _chain(ids, phi=None):
+    return make_chain([blk.make_block(dict(zip(("D", "L", "lambda1"), design(i), strict=True))) for i in ids], phi=phi)
+
+
+def _tip(ids, voltage, load=0.0, phi=None):
+    r = sweep_chain(_chain(ids, phi), path_to(np.array([voltage])), load)
+    assert r.stable.all()
+    return r.tip_position[-1]
+
+
+def _target(tip, rest=""):
+    return parse_target(",".join(f"{1e3 * x:.12f}" for x in tip) + "mm " + rest)
+
+
+def test_batched_chains_equal_the_one_chain_solve_with_weights_and_load():
+    table = design_table(IDS)
+    index = np.array([[4, 2, 0], [1, 1, 1], [0, 3, 4]])
+    phi = np.array([[0.0, 0.5, 0.0], [0.0, 0.0, 0.0], [1.0, -0.3, 0.2]])
+    r = solve_design_chains(table, index, phi, 2000.0, 0.03)
+    assert np.all(np.asarray(r.ok))
+    for k in range(3):
+        ref = solve_chain(_chain([IDS[i] for i in index[k]], phi[k]), 2000.0, 0.03)
+        assert bool(ref.converged & ref.stable)
+        np.testing.assert_allclose(np.asarray(r.theta[k]), np.asarray(ref.x), atol=1e-12)
+
+
+def test_ldl_solve_and_its_pivots():
+    H = jnp.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]])
+    g = jnp.array([1.0, -2.0, 0.5])
+    x, piv = ldl_solve(H, g)
+    np.testing.assert_allclose(np.asarray(x), np.linalg.solve(np.asarray(H), np.asarray(g)), rtol=1e-13)
+    assert float(piv) > 0
+    _, piv_bad = ldl_solve(H.at[2, 2].set(-1.0), g)  # not positive definite: a pivot says so
+    assert float(piv_bad) < 0
+
+
+def test_design_chain_recovers_a_planted_design_first():
+    planted, V = (63, 35), 2000.0
+    t = _target(_tip(planted, V), "@ 2kV")
+    r = design_chain([t], 2, IDS, [[0.0], [0.0]], np.array([V]), top_k=3)
+    assert r.search == "exhaustive" and r.evaluated == len(IDS) ** 2
+    best = r.designs[0]
+    assert best.ids == planted or best.error <= 1e-9
+    assert best.error < 1e-9
+    assert all(d.stable for d in r.designs) and r.converged
+    assert [d.error for d in r.designs] == sorted(d.error for d in r.designs)
+    assert isinstance(r, Result)
+    assert json.loads(dumps(r))["designs"][0]["stable"] is True
+    assert r.to_dataset()["error"].attrs["units"] == "m"
+
+
+def test_free_voltage_and_free_phi_are_found_and_refined():
+    planted, phi, V = (35, 63), np.array([0.0, np.pi / 2]), 1700.0
+    t = _target(_tip(planted, V, phi=phi))  # no voltage: it is searched over the grid, then refined
+    r = design_chain([t], 2, IDS, [[0.0, np.pi / 2]] * 2, np.arange(0.0, 2801.0, 400.0), top_k=1)
+    best = r.designs[0]
+    assert best.ids == planted
+    np.testing.assert_allclose(best.phi, phi)
+    assert best.search_error > 1e-5  # the grid alone misses (1.7 kV is not on it) ...
+    assert best.error < 1e-7  # ... the gradient through the equilibrium finds the voltage
+    assert abs(best.voltages[0] - V) < 1.0
+
+
+def test_beam_search_states_its_bound_and_finds_the_planted_chain():
+    planted, V = (63, 35, 4), 2500.0
+    t = _target(_tip(planted, V, load=0.02), "@ 2.5kV load 0.02N")
+    r = design_chain([t], 3, IDS, [[0.0]] * 3, np.array([V]), top_k=2, max_chains=50, beam=15)
+    assert r.search == "beam" and r.pruned > 0 and r.bound is not None
+    assert r.designs[0].ids == planted and r.designs[0].error < 1e-9
+    assert r.gap is not None and r.gap < 1e-9  # the found error is at or below every pruned bound
+
+
+def test_design_gripper_returns_only_candidates_that_hold_with_the_margin():
+    volts = np.arange(0.0, 2801.0, 100.0)
+    safety = 1.05
+    r = design_gripper(8e-3, 20e-3, 0.5, safety, [35, 36], 2, [2], [np.radians(45.0)], [None], volts,
+                       top_k=3, verify=4)
+    assert r.designs, r.rejected
+    assert isinstance(r, Result)
+    for d in r.designs:
+        blocks = [blk.make_block(dict(zip(("D", "L", "lambda1"), design(i), strict=True))) for i in d.ids]
+        g = Gripper(finger=make_finger(blocks, d.base_angle), n_fingers=d.n_fingers, base_angle=d.base_angle,
+                    base_x=d.base_gap / 2, object_half_width=10e-3, object_mass=8e-3, friction=0.5)
+        fr = grasp(g, volts[volts <= d.voltage + 1e-9])  # the forward solve at the reported voltage
+        assert fr.converged and not fr.separated
+        assert fr.grasp_force >= safety * fr.required_force
+        assert d.margin >= safety - 1
+        np.testing.assert_allclose(fr.grasp_force, d.grasp_force, rtol=1e-9)
+
+
+@pytest.mark.parametrize(("argv", "field"), [
+    (["design", "chain", "--target", "1,2mm @ 2kV"], "--target position"),
+    (["design", "chain", "--target", "1,2,3mm @ 5kV"], "--target voltage"),
+    (["design", "chain", "--target", "1,2,3mm load 3kg dir 0,0,0"], "--target dir"),
+    (["design", "chain", "--target", "1,2,3mm", "--target", "1,2,3 @ 1kV"], "--target 2 position"),
+    (["design", "chain", "--target", "1,2,3mm", "--from", "0-3"], "--from"),
+    (["design", "chain", "--target", "1,2,3mm", "--blocks", "0"], "--blocks"),
+    (["design", "chain"], "--target"),
+    (["design", "gripper", "--safety", "0.9"], "--safety"),
+    (["design", "gripper", "--object-mass", "8mm"], "--object-mass"),
+])
+def test_bad_input_is_refused_in_one_line_before_jax(argv, field):
+    r = _cli(argv)
+    assert r["code"] == 2
+    lines = r["stderr"].strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"softbot design: error: {field}:"), lines
+    assert "jax" not in r["loaded"] and "jaxlib" not in r["loaded"]
+
+
+def test_cli_json_lists_verified_designs():
+    tip = _tip((63, 35), 2000.0)
+    so = io.StringIO()
+    with contextlib.redirect_stdout(so):
+        code = main(["design", "chain", "--target", ",".join(f"{1e3 * x:.12f}" for x in tip) + "mm @ 2kV",
+                     "--blocks", "2", "--from", "4,35,63", "--top", "2", "--json"])
+    assert code == 0
+    out = json.loads(so.getvalue())
+    assert {"method", "converged", "flags"} <= out.keys() and out["converged"] is True
+    assert out["designs"][0]["ids"] == [63, 35] and out["designs"][0]["error_mm"] < 1e-6
+    assert all(d["stable"] for d in out["designs"])
