@@ -16,6 +16,7 @@ from pathlib import Path
 BENCHMARKS: dict[str, str] = {
     "blocks": "bench_blocks",
     "cli": "bench_cli",
+    "design": "bench_design",
     "frame": "bench_frame",
     "stickslip": "bench_stickslip",
     "walk": "bench_walk",

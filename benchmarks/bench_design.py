@@ -1,0 +1,63 @@
+"""Design-search benchmarks: the exhaustive m = 3 chain search of ``softbot design chain`` at one voltage.
+
+Cases (rates in chains per second; compile time reported separately):
+  chain3_exhaustive_unloaded   all 84³ = 592,704 three-block chains, coupled equilibria (block weights)
+                               at 2 kV, no tip load            vs SciPy fsolve per chain on a sample
+  chain3_exhaustive_loaded     the same with a 3 g tip weight  vs the same fsolve
+
+The machine is shared: each case reports wall and CPU seconds and the load average around the run.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import jax
+import numpy as np
+
+import softbot  # noqa: F401
+from baseline_numpy import block_constants, fsolve_chain
+from softbot.analyses.chain_batch import solve_design_chains
+from softbot.components import dea_block as blk
+from softbot.models.designs import N_DESIGNS, design
+from softbot.studies.design_chain import design_table
+
+
+def _timed(fn):
+    c, t = time.process_time(), time.perf_counter()
+    out = fn()
+    jax.block_until_ready(out)
+    return time.perf_counter() - t, time.process_time() - c, out
+
+
+def run() -> dict:
+    ids = list(range(1, N_DESIGNS + 1))
+    table = design_table(ids)
+    n = len(ids)
+    index = np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    phi = np.zeros(index.shape)
+    rng = np.random.default_rng(0)
+    sample = rng.integers(0, len(index), 24)
+    cs = [block_constants(*design(i)) for i in ids]
+    cases = []
+    for name, grams in (("chain3_exhaustive_unloaded", 0.0), ("chain3_exhaustive_loaded", 3.0)):
+        V, W = 2000.0, grams * 1e-3 * blk.G
+        compile_s, _, _ = _timed(lambda V=V, W=W: solve_design_chains(table, index, phi, V, W).theta)
+        load0 = os.getloadavg()[0]
+        runs = [_timed(lambda V=V, W=W: solve_design_chains(table, index, phi, V, W)) for _ in range(2)]
+        load1 = os.getloadavg()[0]
+        wall, cpu, r = min(runs, key=lambda x: x[0])
+        theta = np.asarray(r.theta)
+        tb = time.perf_counter()
+        ref = np.array([fsolve_chain(np.zeros(3), V, W, [cs[i] for i in index[k]]) for k in sample])
+        base_rate = len(sample) / (time.perf_counter() - tb)
+        cases.append({
+            "name": name, "unit": "chains/s", "softbot": len(index) / wall, "baseline": base_rate,
+            "ratio": len(index) / wall / base_rate, "compile_s": compile_s - wall,
+            "chains": len(index), "wall_s": wall, "cpu_s": cpu, "baseline_extrapolated_s": len(index) / base_rate,
+            "ok_fraction": float(np.mean(np.asarray(r.ok))),
+            "max_abs_diff_vs_fsolve_rad": float(np.max(np.abs(theta[sample] - ref))),
+            "load_average_before_after": [load0, load1], "cores": os.cpu_count(),
+        })
+    return {"benchmark": "design", "cases": cases}
