@@ -59,8 +59,9 @@ def ldl_solve(H: Array, g: Array) -> tuple[Array, Array]:
     definite a pivot ≤ 0 says so (the caller then does not trust the step).
     """
     m = H.shape[0]
-    L = [[None] * m for _ in range(m)]
-    d = [None] * m
+    zero = jnp.zeros_like(H[0, 0])
+    L: list[list[Array]] = [[zero] * m for _ in range(m)]
+    d: list[Array] = [zero] * m
     for j in range(m):
         s = H[j, j]
         for k in range(j):
@@ -72,13 +73,13 @@ def ldl_solve(H: Array, g: Array) -> tuple[Array, Array]:
             for k in range(j):
                 t = t - L[i][k] * L[j][k] * d[k]
             L[i][j] = t * inv
-    y = [None] * m
+    y: list[Array] = [zero] * m
     for i in range(m):
         t = g[i]
         for k in range(i):
             t = t - L[i][k] * y[k]
         y[i] = t
-    x = [None] * m
+    x: list[Array] = [zero] * m
     for i in reversed(range(m)):
         t = y[i] / d[i]
         for k in range(i + 1, m):

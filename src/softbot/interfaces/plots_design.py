@@ -46,8 +46,8 @@ def plot_chain_designs(path: str, r: Any) -> None:
 def plot_gripper_designs(path: str, r: Any) -> None:
     """Margin F_gr/F_req − 1 of each reported candidate at its voltage, with the asked margin."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    labels = [f"{','.join(map(str, d.ids))} x{d.n_fingers}\n{np.degrees(d.base_angle):.0f} deg, {d.voltage / 1e3:.3g} kV"
-              for d in r.designs]
+    labels = [f"{','.join(map(str, d.ids))} x{d.n_fingers}\n{np.degrees(d.base_angle):.0f} deg, "
+              f"{d.voltage / 1e3:.3g} kV" for d in r.designs]
     ax.bar(range(len(r.designs)), [100 * d.margin for d in r.designs])
     ax.axhline(100 * (r.safety - 1), color="k", ls="--", label="asked margin")
     ax.set_xticks(range(len(r.designs)), labels, fontsize=8)

@@ -139,8 +139,10 @@ class ChainDesignResult:
             {
                 "ids": (("rank", "block"), np.array([c.ids for c in d], dtype=int).reshape(len(d), -1), {"units": ""}),
                 "phi": (("rank", "block"), np.array([c.phi for c in d]).reshape(len(d), -1), {"units": "rad"}),
-                "voltage": (("rank", "target"), np.array([c.voltages for c in d]).reshape(len(d), -1), {"units": "V"}),
-                "tip": (("rank", "target", "xyz"), np.array([c.tips for c in d]).reshape(len(d), -1, 3), {"units": "m"}),
+                "voltage": (("rank", "target"), np.array([c.voltages for c in d]).reshape(len(d), -1),
+                            {"units": "V"}),
+                "tip": (("rank", "target", "xyz"), np.array([c.tips for c in d]).reshape(len(d), -1, 3),
+                        {"units": "m"}),
                 "error": ("rank", np.array([c.error for c in d]), {"units": "m"}),
                 "stable": ("rank", np.array([c.stable for c in d]), {"units": ""}),
                 "target_position": (("target", "xyz"), np.array([t.position for t in self.targets]), {"units": "m"}),
@@ -486,7 +488,8 @@ def design_chain(
         for f in d.flags:
             flags.setdefault(f.name, f)
     return ChainDesignResult(targets=tuple(targets), designs=tuple(designs), search=search, evaluated=evaluated,
-                             space=space, bound=bound, pruned=n_pruned, dropped=tuple(dropped), seconds=time.perf_counter() - t0,
+                             space=space, bound=bound, pruned=n_pruned, dropped=tuple(dropped),
+                             seconds=time.perf_counter() - t0,
                              method=method, custom=custom, flags=tuple(flags.values()))
 
 

@@ -192,14 +192,14 @@ def design_gripper(
                         "separated" if r.separated else f"reaches {r.grasp_force:.3g} N < {need:.3g} N")
                     rejected.append(f"{label}: {why}")
                     continue
-                k = int(ks[0])
-                rv = grasp(g, voltages[: k + 1])  # the forward solve on the ramp that ends at the chosen voltage
+                kv = int(ks[0])
+                rv = grasp(g, voltages[: kv + 1])  # the forward solve on the ramp that ends at the chosen voltage
                 ok = rv.converged and not rv.separated and rv.grasp_force >= need
                 if not ok:
-                    rejected.append(f"{label}: the forward solve to {voltages[k] / 1e3:.4g} kV does not hold")
+                    rejected.append(f"{label}: the forward solve to {voltages[kv] / 1e3:.4g} kV does not hold")
                     continue
                 found.append(GripperDesign(ids=chosen, n_fingers=nf, base_angle=beta, base_gap=2 * bx,
-                                           voltage=float(voltages[k]), grasp_force=float(rv.grasp_force),
+                                           voltage=float(voltages[kv]), grasp_force=float(rv.grasp_force),
                                            required_force=f_req, margin=float(rv.grasp_force / f_req - 1),
                                            touch_voltage=rv.touch_voltage, converged=rv.converged))
     found.sort(key=lambda d: (d.voltage, -d.margin))

@@ -19,8 +19,8 @@ import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from softbot.components.block_defaults import G
 from softbot.errors import InputError
+from softbot.robotfile.chain import tip_loads
 from softbot.units import parse_quantity, parse_range
 
 if TYPE_CHECKING:
@@ -74,7 +74,8 @@ def parse_target(text: str, field: str = "--target") -> TipTarget:
         if key == "@":
             voltage = parse_quantity(value.replace(" ", ""), "voltage", f"{field} voltage")
             if not 0 <= voltage <= MAX_VOLTAGE:
-                raise InputError(f"{field} voltage", f"must be within 0 to 2.8 kV (the calibrated range), got {value!r}")
+                raise InputError(f"{field} voltage",
+                                 f"must be within 0 to 2.8 kV (the calibrated range), got {value!r}")
         elif key == "load":
             load = _load(value.replace(" ", ""), f"{field} load")
         elif key == "dir":
@@ -89,16 +90,10 @@ def parse_target(text: str, field: str = "--target") -> TipTarget:
 
 
 def _load(text: str, field: str) -> float:
-    try:
-        w = parse_quantity(text, "mass", field) * G
-    except InputError:
-        try:
-            w = parse_quantity(text, "force", field)
-        except InputError:
-            raise InputError(field, f"cannot read {text!r} as a mass (3g) or a force (0.03N)") from None
-    if w < 0:
-        raise InputError(field, f"must be >= 0, got {text!r}")
-    return w
+    loads = tip_loads(text, field)
+    if loads.size != 1:
+        raise InputError(field, f"one load per target, got {text!r}")
+    return float(loads[0])
 
 
 def parse_targets(texts: list[str] | None) -> list[TipTarget]:

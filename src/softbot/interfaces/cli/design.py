@@ -32,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "block separated by ';' (0deg;90deg;0deg fixes them); default 0deg")
     c.add_argument("--voltage", default=None, help="voltages tried for targets without @ (default 0:2.8:0.1kV)")
     c.add_argument("--custom", action="store_true",
-                   help="refine every block's D, L, lambda1 continuously within the table's range (the validity envelope)")
+                   help="refine every block's D, L, lambda1 continuously within the table's range "
+                   "(the validity envelope)")
     c.add_argument("--dir-scale", default="10mm",
                    help="length per radian weighing a direction error against a position error (default 10mm)")
     c.add_argument("--top", type=int, default=5, help="how many designs to report (default 5)")
