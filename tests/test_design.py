@@ -149,3 +149,23 @@ def test_cli_json_lists_verified_designs():
     assert {"method", "converged", "flags"} <= out.keys() and out["converged"] is True
     assert out["designs"][0]["ids"] == [63, 35] and out["designs"][0]["error_mm"] < 1e-6
     assert all(d["stable"] for d in out["designs"])
+
+
+@pytest.mark.parametrize("m", [1, 3, 5])
+def test_closed_form_kinematic_derivatives_equal_autodiff(m):
+    import jax
+
+    from softbot.models import chain as ch
+
+    rng = np.random.default_rng(m)
+    g = np.array([0.3, 0.1, -0.9])
+    c = make_chain([blk.make_block(dict(zip(("D", "L", "lambda1"), design(int(i)), strict=True)))
+                    for i in rng.integers(1, 85, m)], phi=rng.uniform(-3, 3, m),
+                   gravity_dir=tuple(g / np.linalg.norm(g)), base_rotation=np.linalg.qr(rng.normal(size=(3, 3)))[0])
+    th, F = jnp.asarray(rng.uniform(-0.5, 0.8, m)), jnp.asarray(rng.normal(size=3) * 0.01)
+    ge, He = ch.external_derivatives(th, 0.03, F, c)
+    np.testing.assert_allclose(ge, jax.grad(ch.external_energy)(th, 0.03, F, c), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(He, jax.hessian(ch.external_energy)(th, 0.03, F, c), rtol=1e-12, atol=1e-16)
+    for a, b in zip(ch.energy_derivatives_closed(th, 1500.0, 0.03, F, c),
+                    ch.energy_derivatives(th, 1500.0, 0.03, F, c), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-16)

@@ -6,9 +6,12 @@ direction angles φ) at one voltage and load. Here the designs are a table ``Blo
 leading axis n, a chain is a row of indices into it, and the blocks are gathered inside the compiled
 kernel, chunk by chunk, so memory grows with the chunk and not with the number of chains.
 
-The energy is the full chain energy ``models.chain.ENERGY`` (internal energies, block weights at their
-centroids, tip weight and tip force) with its structured derivatives: nothing is decoupled or
-approximated. What makes it fast on a CPU:
+The energy is the full chain energy of ``models.chain`` (internal energies, block weights at their
+centroids, tip weight and tip force): nothing is decoupled or approximated. What makes it fast on a CPU:
+
+* the kinematic (weights and loads) gradient and Hessian in closed form
+  (``models.chain.energy_derivatives_closed``; equal to autodiff's to round-off, at about a fifth of
+  the cost, which had been three quarters of the solve);
 
 * the start is each design's own unloaded equilibrium (θ minimising its internal energy alone), solved
   once per design and gathered: weights then only correct it, and 4 Newton steps certify almost every
@@ -101,7 +104,7 @@ def coupled_equilibrium(
     args = (voltage, load, force, chain)
     x, step, piv = theta0, jnp.asarray(jnp.inf), jnp.asarray(-1.0)
     for _ in range(solver.iters):
-        g, H = ch.energy_derivatives(x, *args)
+        g, H = ch.energy_derivatives_closed(x, *args)
         d, piv_raw = ldl_solve(H, g)
         scale = jnp.max(jnp.abs(H))
         piv = piv_raw / scale

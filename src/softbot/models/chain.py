@@ -98,3 +98,86 @@ def energy_derivatives(
 
 # the chain's energy as the solvers take it: U(θ, voltage, load, force, chain), the chain an argument
 ENERGY = Energy(energy, derivatives=energy_derivatives)
+
+
+def external_derivatives(theta: Array, load: Array, force: Array, chain: Chain) -> tuple[Array, Array]:
+    """(∇, ∇²) of ``external_energy`` in closed form: the same numbers as autodiff, at a fraction of its cost.
+
+    The external energy is linear in the blocks' arc vectors g_j = R_j a_j(θ_j) (to their tips, s = 1,
+    and centroids, s = ½): U = Σ_j c1_j·g1_j + c½_j·g½_j, with c½_j = m_j g·up and c1_j the weights of the
+    blocks beyond j plus the tip load and force. Bending block i turns everything beyond it about the
+    world axis ω_i = R_{i+1} e_y, ∂(R_j x)/∂θ_i = ω_i × R_j x (i < j), and ∂ω_k/∂θ_i = ω_i × ω_k
+    (i ≤ k); so, with N_k = Σ_{j>k} g_j c_jᵀ, s_k = Σ_{j>k} c_j·g_j, P_k = g'_k × c_k (summed over both
+    kinds of point), for i < k
+
+        ∂U/∂θ_i = c_i·g'_i + ω_i·Σ_{j>i} g_j × c_j,
+        ∂²U/∂θ_i∂θ_k = ω_i·P_k + ω_iᵀ N_k ω_k − (ω_i·ω_k) s_k,   ∂²U/∂θ_k² = c_k·g''_k + ω_kᵀ N_k ω_k − s_k,
+
+    where ' is d/dθ of a block's own arc (its shape and its length D(θ) = L + 2 L_rigid − hθ).
+    """
+    from softbot.models.kinematics import arc_point, rot_zy
+
+    m = theta.shape[0]
+    up = -chain.gravity_dir
+    w = chain.blocks.block_mass * blk.G
+    after = jnp.cumsum(w[::-1])[::-1] - w  # weight of the blocks beyond j
+    c1 = after[:, None] * up + load * up - force
+    ch_ = w[:, None] * up
+    local = rot_zy(chain.phi, theta)
+    frames = [chain.base_rotation]
+    for j in range(m):
+        frames.append(frames[-1] @ local[j])
+    R = jnp.stack(frames[:-1])  # (m,3,3) frame at each block's base
+    omega = jnp.stack([f[:, 1] for f in frames[1:]])  # (m,3) ω_i = R_{i+1} e_y
+
+    def arc_derivs(th: Array, p: blk.BlockParams, ph: Array, s: float) -> tuple[Array, Array, Array]:
+        def a(t: Array) -> Array:
+            return arc_point(centreline_length(t, p), t, ph, s)
+
+        def da(t: Array) -> tuple[Array, Array]:
+            return jax.jvp(a, (t,), (jnp.ones_like(t),))
+
+        (a0, a1), (_, a2) = jax.jvp(da, (th,), (jnp.ones_like(th),))
+        return a0, a1, a2
+
+    def world(local_vecs: Array) -> Array:
+        return jnp.einsum("jab,jb->ja", R, local_vecs)
+
+    terms = []
+    for s, c in ((1.0, c1), (0.5, ch_)):
+        a0, a1, a2 = jax.vmap(lambda t, p, ph, s=s: arc_derivs(t, p, ph, s))(theta, chain.blocks, chain.phi)
+        terms.append((c, world(a0), world(a1), world(a2)))
+
+    def beyond(x: Array) -> Array:  # Σ_{j>k} x_j along the first axis
+        return jnp.cumsum(x[::-1], axis=0)[::-1] - x
+
+    def total(xs: list[Array]) -> Array:  # over the two kinds of point
+        return xs[0] + xs[1]
+
+    own_g = total([jnp.sum(c * g1, axis=1) for c, _, g1, _ in terms])
+    own_h = total([jnp.sum(c * g2, axis=1) for c, _, _, g2 in terms])
+    M = beyond(total([jnp.cross(g0, c) for c, g0, _, _ in terms]))
+    N = beyond(total([jnp.einsum("ja,jb->jab", g0, c) for c, g0, _, _ in terms]))
+    s_ = beyond(total([jnp.sum(c * g0, axis=1) for c, g0, _, _ in terms]))
+    P = total([jnp.cross(g1, c) for c, _, g1, _ in terms])
+    grad = own_g + jnp.sum(omega * M, axis=1)
+    oo = omega @ omega.T
+    full = omega @ P.T + jnp.einsum("ia,kab,kb->ik", omega, N, omega) - oo * s_[None, :]
+    upper = jnp.triu(full, 1)
+    H = upper + upper.T + jnp.diag(own_h + jnp.einsum("ka,kab,kb->k", omega, N, omega) - s_)
+    return grad, H
+
+
+def energy_derivatives_closed(
+    theta: Array, voltage: Array, load: Array, force: Array, chain: Chain
+) -> tuple[Array, Array]:
+    """``energy_derivatives`` with the kinematic part in closed form (``external_derivatives``)."""
+    v = jnp.broadcast_to(voltage, theta.shape)
+    g1 = jax.grad(blk.internal_energy)
+
+    def gh(t: Array, vv: Array, p: blk.BlockParams) -> tuple[Array, Array]:
+        return jax.jvp(lambda y: g1(y, vv, p), (t,), (jnp.ones_like(t),))
+
+    gi, hi = jax.vmap(gh)(theta, v, chain.blocks)
+    ge, He = external_derivatives(theta, load, force, chain)
+    return gi + ge, He + jnp.diag(hi)
