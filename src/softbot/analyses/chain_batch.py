@@ -10,8 +10,8 @@ The energy is the full chain energy of ``models.chain`` (internal energies, bloc
 centroids, tip weight and tip force): nothing is decoupled or approximated. What makes it fast on a CPU:
 
 * the kinematic (weights and loads) gradient and Hessian in closed form
-  (``models.chain.energy_derivatives_closed``; equal to autodiff's to round-off, at about a fifth of
-  the cost, which had been three quarters of the solve);
+  (``models.chain.energy_derivatives_closed``; equal to autodiff's to round-off; a whole gradient and
+  Hessian of a 3-block chain then costs about half the CPU time of the autodiff one);
 
 * the start is each design's own unloaded equilibrium (θ minimising its internal energy alone), solved
   once per design and gathered: weights then only correct it, and 4 Newton steps certify almost every
