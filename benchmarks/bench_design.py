@@ -4,6 +4,8 @@ Cases (rates in chains per second; compile time reported separately):
   chain3_exhaustive_unloaded   all 84³ = 592,704 three-block chains, coupled equilibria (block weights)
                                at 2 kV, no tip load            vs SciPy fsolve per chain on a sample
   chain3_exhaustive_loaded     the same with a 3 g tip weight  vs the same fsolve
+  design_chain3_end_to_end     ``design_chain``: the exhaustive m = 3 search for one tip target at 2 kV, top 5,
+                               each verified by sweep_chain (second call: compiled)   vs the fsolve search
 
 The machine is shared: each case reports wall and CPU seconds and the load average around the run.
 """
@@ -21,7 +23,8 @@ from baseline_numpy import block_constants, fsolve_chain
 from softbot.analyses.chain_batch import solve_design_chains
 from softbot.components import dea_block as blk
 from softbot.models.designs import N_DESIGNS, design
-from softbot.studies.design_chain import design_table
+from softbot.studies.design_chain import design_chain, design_table
+from softbot.studies.design_inputs import parse_target
 
 
 def _timed(fn):
@@ -54,10 +57,22 @@ def run() -> dict:
         base_rate = len(sample) / (time.perf_counter() - tb)
         cases.append({
             "name": name, "unit": "chains/s", "softbot": len(index) / wall, "baseline": base_rate,
-            "ratio": len(index) / wall / base_rate, "compile_s": compile_s - wall,
+            "ratio": len(index) / wall / base_rate, "compile_s": max(0.0, compile_s - wall),  # the loaded case reuses the compiled solve
             "chains": len(index), "wall_s": wall, "cpu_s": cpu, "baseline_extrapolated_s": len(index) / base_rate,
             "ok_fraction": float(np.mean(np.asarray(r.ok))),
             "max_abs_diff_vs_fsolve_rad": float(np.max(np.abs(theta[sample] - ref))),
             "load_average_before_after": [load0, load1], "cores": os.cpu_count(),
         })
+    base_search_s = cases[0]["baseline_extrapolated_s"]
+    target = parse_target("10,0,40mm @ 2kV")
+    t = time.perf_counter()
+    design_chain([target], 3, ids, [[0.0]] * 3, np.array([2000.0]), top_k=5)
+    first = time.perf_counter() - t
+    wall, cpu, r = _timed(lambda: design_chain([target], 3, ids, [[0.0]] * 3, np.array([2000.0]), top_k=5))
+    cases.append({
+        "name": "design_chain3_end_to_end", "unit": "searches/s", "softbot": 1 / wall, "baseline": 1 / base_search_s,
+        "ratio": base_search_s / wall, "compile_s": first - wall, "wall_s": wall, "cpu_s": cpu,
+        "best_error_mm": r.designs[0].error * 1e3, "verified_stable": all(d.stable for d in r.designs),
+        "dropped": len(r.dropped), "load_average": os.getloadavg()[0],
+    })
     return {"benchmark": "design", "cases": cases}
