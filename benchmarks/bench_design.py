@@ -57,7 +57,7 @@ def run() -> dict:
         base_rate = len(sample) / (time.perf_counter() - tb)
         cases.append({
             "name": name, "unit": "chains/s", "softbot": len(index) / wall, "baseline": base_rate,
-            "ratio": len(index) / wall / base_rate, "compile_s": max(0.0, compile_s - wall),  # the loaded case reuses the compiled solve
+            "ratio": len(index) / wall / base_rate, "compile_s": max(0.0, compile_s - wall),
             "chains": len(index), "wall_s": wall, "cpu_s": cpu, "baseline_extrapolated_s": len(index) / base_rate,
             "ok_fraction": float(np.mean(np.asarray(r.ok))),
             "max_abs_diff_vs_fsolve_rad": float(np.max(np.abs(theta[sample] - ref))),
