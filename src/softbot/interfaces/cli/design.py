@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from softbot.errors import InputError
@@ -16,7 +17,14 @@ TARGET_HELP = ('tip target "X,Y,Z UNIT [@ VOLTAGE] [load LOAD] [dir DX,DY,DZ]" i
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("design", help="inverse design: chains that reach a tip target, grippers that hold an object",
                        description="Search block designs for a goal; every answer is verified by a forward solve.")
-    dsub = p.add_subparsers(dest="design_command", required=True, parser_class=type(p))
+    class _Nested(type(p)):  # type: ignore[misc,valid-type]
+        """A usage error names ``softbot design chain`` (not ``softbot chain``), in one line, exit 2."""
+
+        def error(self, message: str) -> None:  # type: ignore[override]
+            sys.stderr.write(f"softbot {' '.join(self.prog.split()[1:])}: error: {message}\n")
+            raise SystemExit(2)
+
+    dsub = p.add_subparsers(dest="design_command", required=True, parser_class=_Nested)
     c = dsub.add_parser(
         "chain", help="the top-k chains of m table blocks that put the tip on target",
         description="Exhaustive batched search over the coupled chain equilibria where the space allows "
