@@ -19,7 +19,7 @@ from jax import Array
 
 from softbot.components import dea_block as blk
 from softbot.energy import Energy
-from softbot.models.kinematics import chain_points
+from softbot.models.kinematics import arc_point, chain_points, rot_zy
 from softbot.pytree import pytree_dataclass
 
 
@@ -115,8 +115,6 @@ def external_derivatives(theta: Array, load: Array, force: Array, chain: Chain) 
 
     where ' is d/dθ of a block's own arc (its shape and its length D(θ) = L + 2 L_rigid − hθ).
     """
-    from softbot.models.kinematics import arc_point, rot_zy
-
     m = theta.shape[0]
     up = -chain.gravity_dir
     w = chain.blocks.block_mass * blk.G
