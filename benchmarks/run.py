@@ -17,6 +17,7 @@ BENCHMARKS: dict[str, str] = {
     "blocks": "bench_blocks",
     "cli": "bench_cli",
     "dask": "bench_dask",
+    "design": "bench_design",
     "frame": "bench_frame",
     "stickslip": "bench_stickslip",
     "walk": "bench_walk",
