@@ -71,7 +71,7 @@ def test_cli_design_json_plot_and_one_line_errors(tmp_path: Path, capsys: pytest
     from softbot.interfaces.cli.main import main
 
     png = tmp_path / "landscape.png"
-    assert main(["design-robot", str(ROBOT), "--minimize", "f1_hz", "--free", "mass_x=30:70mm,thickness=0.8:1mm",
+    assert main(["design", str(ROBOT), "--minimize", "f1_hz", "--free", "mass_x=30:70mm,thickness=0.8:1mm",
                  "--samples", "3", "--starts", "1", "--max-evals", "30", "--device", "cpu", "--json",
                  "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -85,6 +85,6 @@ def test_cli_design_json_plot_and_one_line_errors(tmp_path: Path, capsys: pytest
                        (["--maximize", "f1_hz"], "--free"),
                        (["--free", "mass_x=30:70mm"], "--maximize"),
                        (["--maximize", "f1_hz", "--choose", "thickness=1,2Hz"], "--choose thickness")):
-        assert main(["design-robot", str(ROBOT), "--samples", "2", "--starts", "1", *argv]) == 2
+        assert main(["design", str(ROBOT), "--samples", "2", "--starts", "1", *argv]) == 2
         err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln]
         assert len(err) == 1 and word in err[0], err

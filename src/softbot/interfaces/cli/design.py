@@ -7,6 +7,7 @@ import sys
 from typing import Any
 
 from softbot.errors import InputError
+from softbot.interfaces.cli import design_robot
 from softbot.interfaces.cli.common import add_output_options, check_png_path, print_flags, print_json, print_table
 
 TARGET_HELP = ('tip target "X,Y,Z UNIT [@ VOLTAGE] [load LOAD] [dir DX,DY,DZ]" in the base frame (chain along +Z, '
@@ -70,6 +71,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--verify", type=int, default=None, help="screened candidates solved forward (default 3 x --top)")
     add_output_options(g)
     g.set_defaults(func=run_gripper)
+    r = dsub.add_parser(
+        "robot", help="the design of any robot file that maximizes or minimizes one output "
+        "(also written softbot design ROBOT.toml ...)",
+        description="Batched global exploration of the free fields and choices through the one sweep, bounded "
+        "local refinement from the best points, the optimum verified by a fresh evaluation, the landscape plotted.")
+    design_robot.add_arguments(r)
+    r.set_defaults(func=design_robot.run)
+
+
+def rewrite_argv(items: list[str]) -> list[str]:
+    """``softbot design ROBOT.toml ...`` is ``softbot design robot ROBOT.toml ...``."""
+    if len(items) > 1 and items[0] == "design" and items[1] not in ("chain", "gripper", "robot") \
+            and not items[1].startswith("-"):
+        return [items[0], "robot", *items[1:]]
+    return items
 
 
 def _positive(value: int, field: str, low: int = 1, high: int | None = None) -> int:

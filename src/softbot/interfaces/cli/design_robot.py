@@ -1,8 +1,8 @@
 """``softbot design ROBOT.toml --maximize OUTPUT | --minimize OUTPUT --free NAME=LOW:HIGH[,...]
 [--choose NAME=a,b,c ...]``: the design of any robot file that makes one of its outputs best.
 
-``add_arguments(p)`` and ``run(args)`` are what ``softbot design`` dispatches to for a robot file;
-``register`` makes them a command of their own (``design-robot``) until then.
+``add_arguments(p)`` and ``run(args)`` are what ``softbot design robot`` (``softbot design ROBOT.toml``)
+dispatches to (``interfaces/cli/design.py``).
 """
 
 from __future__ import annotations
@@ -14,12 +14,6 @@ from softbot.interfaces.cli import common
 from softbot.interfaces.cli.sweep import progress_bar
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.kinds import check_kind
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("design-robot", help="the design of a robot file that maximizes or minimizes one output")
-    add_arguments(p)
-    p.set_defaults(func=run)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -28,7 +28,6 @@ COMMANDS: list[str] = [
     "response",
     "walk",
     "sweep",
-    "design_robot",  # until softbot design ROBOT.toml dispatches to it (the design merge)
     "fit",
     "reproduce",
     "demo",
@@ -92,6 +91,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     items = list(sys.argv[1:] if argv is None else argv)
     _no_nul(items)
+    if items and items[0] in COMMANDS:  # a command may spell one of its forms shorter (design ROBOT.toml)
+        rewrite = getattr(importlib.import_module(f"softbot.interfaces.cli.{items[0]}"), "rewrite_argv", None)
+        items = rewrite(items) if rewrite is not None else items
     args = parser.parse_args(_signed_values(items))
     try:
         code = args.func(args)
