@@ -13,6 +13,7 @@ whole-grid path is the batched solver above.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +30,7 @@ from softbot.errors import InputError
 from softbot.models import single_block as sb
 from softbot.models.designs import all_designs, design
 from softbot.results import Flag, dataset_attrs, header
-from softbot.studies.sweep import Axis, Grid, SweepResult, run_sweep, si_axis, si_values
+from softbot.studies.sweep import Axis, Grid, PointStore, SweepResult, run_sweep, si_axis, si_values
 
 
 @dataclass(frozen=True)
@@ -210,3 +211,55 @@ def lookup_table(
     """The table of the designs ``ids`` (default all 84): the one sweep over ``table_axes``."""
     doc = block_doc(overrides)
     return Table.from_sweep(run_sweep(doc, table_axes(doc, voltages, loads, ids), outputs=BlockTable()))
+
+
+TABLE_CHUNK = 12  # designs solved (and kept by a store) together: 84 = 7 chunks of one compiled shape
+
+
+def table_records(t: Table, first: int) -> dict[int, tuple[dict[str, Any] | None, str]]:
+    """A table of consecutive designs as a store's records (``studies.sweep.PointStore``), by the
+    designs' positions from ``first``. Its fallback count is a chunk's, not a design's: it is put on
+    the chunk's first design (0 on the others), so the kept records sum to the table's."""
+    return {first + i: ({"theta_rad": t.theta[i], "valid": t.valid[i].astype(float),
+                         "above_breakdown": t.above_breakdown[i].astype(float), "slack": t.slack[i].astype(float),
+                         "instability_voltage_v": t.instability_voltage[i],
+                         "n_fallback": float(t.n_fallback if i == 0 else 0)}, "")
+            for i in range(len(t.ids))}
+
+
+def table_from_records(records: dict[int, tuple[dict[str, Any] | None, str]], ids: np.ndarray,
+                       voltages: np.ndarray, loads: np.ndarray) -> Table:
+    """The table of designs ``ids`` from their records (every position 0..len(ids)-1 present)."""
+    recs = [records[k][0] or {} for k in range(len(ids))]
+    dll = np.array([design(int(i)) for i in ids]).reshape(len(ids), 3)
+
+    def stack(name: str) -> np.ndarray:
+        return np.stack([np.asarray(r[name], dtype=float) for r in recs])
+
+    return Table(ids=np.asarray(ids), D=dll[:, 0], L=dll[:, 1], lambda1=dll[:, 2], voltage=np.asarray(voltages),
+                 load=np.asarray(loads), theta=stack("theta_rad"), valid=stack("valid") > 0.5,
+                 above_breakdown=stack("above_breakdown") > 0.5, slack=stack("slack") > 0.5,
+                 instability_voltage=stack("instability_voltage_v"),
+                 n_fallback=int(sum(float(r["n_fallback"]) for r in recs)), method=BlockTable().method)
+
+
+def chunked_table(voltages: np.ndarray, loads: np.ndarray, overrides: dict[str, float] | None = None,
+                  ids: Any = None, store: PointStore | None = None, chunk: int = TABLE_CHUNK,
+                  progress: Callable[[int, int], None] | None = None) -> Table:
+    """The table solved ``chunk`` designs at a time, each finished chunk kept in ``store`` as it is
+    solved; the chunks a store already holds (an interrupted run's, ``--resume``) are not solved again.
+    The chunks are the same whether a run was interrupted or not, so the table is too."""
+    ids_ = np.array([d[0] for d in all_designs()] if ids is None else [int(i) for i in ids])
+    records = store.done() if store is not None else {}
+    n = len(ids_)
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        if all(k in records for k in range(start, stop)):  # a chunk is kept whole or not at all
+            continue
+        part = table_records(lookup_table(voltages, loads, overrides, ids_[start:stop]), start)
+        if store is not None:
+            store.keep(part)
+        records.update(part)
+        if progress is not None:
+            progress(stop, n)
+    return table_from_records(records, ids_, voltages, loads)

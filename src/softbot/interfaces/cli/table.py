@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides, parse_loads, parse_voltages
@@ -24,6 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--voltage", default="0kV", help="voltage, list or ramp with unit (default 0kV)")
     p.add_argument("--load", default="0g", help="tip load(s) as masses (1,3,6g) or forces (N), each >= 0; default 0")
     p.add_argument("--out", metavar="FILE.csv", help="write every row to CSV (or .nc for NetCDF)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted table to the same --out: finished designs (kept in FILE.parts/ "
+                        "as they are solved) are not solved again")
+    p.add_argument("--chunk", type=int, default=12, metavar="N",
+                   help="designs solved and kept together (default 12): an interruption loses at most one chunk")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p, plot=False)
     add_device_option(p)
@@ -37,16 +43,38 @@ def run(args: argparse.Namespace) -> int:
 
     from softbot.components.dea_block import G
     from softbot.robotfile.block_inputs import check_values
-    from softbot.studies.table import lookup_table
+    from softbot.studies.table import chunked_table
 
     for i in (1, 84):  # validate overrides against both ends of the grid
         D, L, lam = design(i)
         check_values({"D": D, "L": L, "lambda1": lam, **sets}, where=f"design {i}: ")
     if args.out and not args.out.lower().endswith((".csv", ".nc")):
         raise InputError("--out", f"{args.out!r} must end in .csv or .nc")
+    if args.resume and args.out is None:
+        raise InputError("--resume", "needs --out: the interrupted run's designs are kept beside its output")
+    if args.chunk < 1:
+        raise InputError("--chunk", f"must be at least 1, got {args.chunk}")
     voltages = parse_voltages(args.voltage)
     loads = parse_loads(args.load)
-    t = lookup_table(voltages, loads, sets)
+    store = None
+    n = 84
+    if args.out:
+        from softbot.interfaces.sweep_store import SweepStore
+
+        spec = {"command": "table", "voltage_v": voltages.tolist(), "load_n": loads.tolist(), "parameters": sets,
+                "chunk": args.chunk}
+        store = SweepStore.open(args.out, spec, resume=args.resume)
+        if args.resume:
+            kept = len(store.finished())
+            sys.stderr.write(f"softbot table: resuming: {kept} of {n} designs kept, {n - kept} to compute\n")
+    try:
+        t = chunked_table(voltages, loads, sets, store=store, chunk=args.chunk)
+    except KeyboardInterrupt:
+        kept = len(store.finished()) if store is not None else 0
+        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
+            " (give --out to keep finished designs)"
+        sys.stderr.write(f"softbot table: interrupted: {kept} designs kept{where}\n")
+        return 130
     if args.out:
         from softbot.interfaces import writers
 
@@ -54,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
             writers.write_netcdf(t, args.out)
         else:
             writers.write_table_csv(t, args.out)
+        if store is not None:
+            store.remove()  # the output holds every design now
     single = voltages.size == 1 and loads.size == 1
     deg = np.degrees(t.theta)
     if args.json:

@@ -1,0 +1,100 @@
+"""An interrupted look-up table loses nothing (issue 10, item 4): killed with SIGKILL after some
+chunks of designs were kept, then resumed, it solves only the missing designs, and its CSV equals an
+uninterrupted run's byte for byte. Ctrl-C ends with one line saying what was kept and how to resume."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+N, CHUNK, STOP = 84, 12, 2  # the 84 designs in chunks of 12; the killed run is held after 2 chunks
+GRID = ["--voltage", "0:4:1kV", "--load", "0,3g"]
+# the CLI run with the table's chunk solver counted (printed at exit) and, after STOP chunks, held, so
+# the test can kill it at a known place: a real SIGKILL, mid-run, however fast the chunks are
+WRAP = """
+import atexit, sys, time
+import softbot.studies.table as tb
+real, n = tb.lookup_table, [0, 0]
+def counted(v, w, o=None, ids=None):
+    n[0] += 1
+    if n[0] > int(sys.argv[1]):
+        time.sleep(600)
+    n[1] += len(ids)
+    return real(v, w, o, ids)
+tb.lookup_table = counted
+atexit.register(lambda: sys.stderr.write(f"solved: {n[1]} designs\\n"))
+from softbot.interfaces.cli.main import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _cmd(out: Path, hold_after: int = 10**6, *extra: str, chunk: int = CHUNK) -> list[str]:
+    return [sys.executable, "-c", WRAP, str(hold_after), "table", *GRID, "--out", str(out), "--chunk", str(chunk),
+            "--json", *extra]
+
+
+def _wait_for_chunks(proc: subprocess.Popen[bytes], parts: Path, count: int) -> None:
+    t0 = time.monotonic()
+    while len(list(parts.glob("chunk-*.nc"))) < count:
+        if proc.poll() is not None:
+            pytest.fail("the table ended before it could be interrupted")
+        if time.monotonic() - t0 > 300:
+            proc.kill()
+            pytest.fail(f"{count} chunks were not kept in 5 minutes")
+        time.sleep(0.05)
+
+
+def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path) -> None:
+    ref = tmp_path / "ref.csv"
+    done = subprocess.run(_cmd(ref), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert f"solved: {N} designs" in done.stderr
+    assert not (tmp_path / "ref.csv.parts").exists(), "a finished table leaves no store behind"
+
+    out, parts = tmp_path / "out.csv", tmp_path / "out.csv.parts"
+    proc = subprocess.Popen(_cmd(out, STOP), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _wait_for_chunks(proc, parts, STOP)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not out.exists(), "a killed table wrote its output"
+    kept = sum(int(p.stem.split("-")[2]) for p in parts.glob("chunk-*.nc"))
+    assert kept == STOP * CHUNK and not list(parts.glob("*.part"))
+
+    again = subprocess.run(_cmd(out), capture_output=True, text=True, timeout=600)
+    assert again.returncode == 2 and "--resume" in again.stderr, "a kept run is never overwritten silently"
+    other = subprocess.run(_cmd(out, 10**6, "--resume", chunk=6), capture_output=True, text=True, timeout=600)
+    assert other.returncode == 2 and "different" in other.stderr, "another table is not resumed into this one"
+
+    done = subprocess.run(_cmd(out, 10**6, "--resume"), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert f"resuming: {kept} of {N} designs kept, {N - kept} to compute" in done.stderr
+    assert f"solved: {N - kept} designs" in done.stderr, "a kept design was solved again"
+    assert out.read_text() == ref.read_text()
+    assert not parts.exists()
+    print(f"\ntable resume: killed after {kept} of {N} designs, resumed solving {N - kept}; the CSV equals the "
+          f"uninterrupted run's ({len(ref.read_text().splitlines()) - 1} rows)")
+
+
+def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path: Path) -> None:
+    out, parts = tmp_path / "t.nc", tmp_path / "t.nc.parts"
+    proc = subprocess.Popen(_cmd(out, 1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _wait_for_chunks(proc, parts, 1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert (f"interrupted: {CHUNK} designs kept in {parts}; run the same command with --resume to continue"
+            in err)
+
+
+def test_resume_needs_an_output_and_a_kept_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from softbot.interfaces.cli.main import main
+
+    assert main(["table", "--resume"]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert main(["table", "--resume", "--out", str(tmp_path / "x.csv")]) == 2
+    assert "no interrupted run" in capsys.readouterr().err
