@@ -49,6 +49,21 @@ def write_netcdf(result: Any, path: str | os.PathLike[str]) -> None:
     atomic_write(path, lambda f: f.write(bytes(data)))
 
 
+def write_result_json(result: Any, path: str | os.PathLike[str]) -> None:
+    """Any result's ``to_json()`` as a JSON file (valid JSON: non-finite numbers as null)."""
+    from softbot.results import dumps
+
+    atomic_write_text(path, dumps(result) + "\n")
+
+
+def write_result(result: Any, path: str | os.PathLike[str]) -> None:
+    """A result to ``path``: NetCDF for ``.nc``, JSON for ``.json``."""
+    if str(path).lower().endswith(".nc"):
+        write_netcdf(result, path)
+    else:
+        write_result_json(result, path)
+
+
 def sweep_csv_rows(result: SweepResult) -> tuple[list[str], list[list[str]]]:
     """A 1-D sweep as CSV: the axis, each output (unit-labelled), failed and why."""
     if len(result.axes) != 1:

@@ -4,7 +4,10 @@
          Jacobian through the equilibrium by implicit differentiation: at θ*(p), ∂U/∂θ = 0, so
          dθ*/dp = −(∂²U/∂θ²)⁻¹ ∂²U/∂θ∂p. It is obtained with autodiff from one Newton correction
          θ̂ = θ* − g(θ*, p)/H with θ* and H held constant, exact at the converged θ*.
-``pso``  the paper's particle-swarm optimisation (seeded: the same seed gives the same answer).
+``pso``  the paper's particle-swarm optimisation (seeded: the same seed gives the same answer). Its whole
+         state (``Swarm``: positions, velocities, personal bests, the RNG's state, the iteration) can be
+         kept after every iteration in a store (``--resume``): a resumed swarm continues from the last
+         kept iteration and ends exactly where an uninterrupted one does.
 
 Parameters are optimised relative to their starting values (x = p / p_start) for conditioning.
 Standard errors come from s² (JᵀJ)⁻¹ at the optimum, s² = SSR / (n − k).
@@ -34,6 +37,7 @@ from softbot.errors import InputError
 from softbot.models import single_block as sb
 from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.studies.measurements import Measurements
+from softbot.studies.sweep import PointStore
 
 FITTABLE = tuple(k for k in blk.BLOCK_PARAMETERS if k not in ("D", "L", "lambda1"))
 SQUARE_TOL_RAD = 1e-9  # an exactly determined system counts as solved when every residual is below this
@@ -135,7 +139,10 @@ def calibrate(
     bounds: tuple[float, float] = (0.5, 1.5),
     particles: int = 24,
     pso_iters: int = 60,
+    store: PointStore | None = None,
 ) -> Calibration:
+    """``store`` (``--method pso`` only): the swarm's state is kept there after every iteration, and a
+    state it already holds (an interrupted run's) is continued from."""
     fixed = dict(fixed or {})
     for k in names:
         if k not in FITTABLE:
@@ -166,7 +173,7 @@ def calibrate(
         sol = least_squares(resid, x0, jac=jac_np, method="trf", x_scale="jac", xtol=1e-12, ftol=1e-14, gtol=1e-12)
         x, ok, nit, msg = sol.x, bool(sol.success), int(sol.nfev), str(sol.message)
     elif method == "pso":
-        x, nit = _pso(lambda x: float(np.sum(resid(x) ** 2)), len(names), bounds, seed, particles, pso_iters)
+        x, nit = _pso(lambda x: float(np.sum(resid(x) ** 2)), len(names), bounds, seed, particles, pso_iters, store)
         ok, msg = True, f"particle swarm: {particles} particles x {pso_iters} iterations, seed {seed}"
     else:
         raise InputError("--method", f"{method!r}; allowed: lsq, pso")
@@ -213,17 +220,63 @@ def calibrate(
     )
 
 
-def _pso(f, dim: int, bounds: tuple[float, float], seed: int, n: int, iters: int) -> tuple[np.ndarray, int]:
-    """Global-best particle swarm (inertia 0.7, c1 = c2 = 1.5) on x ∈ [lo, hi]^dim; deterministic per seed."""
+@dataclass(frozen=True)
+class Swarm:
+    """A particle swarm's whole state after ``iteration`` iterations (0: just placed): what a resumed
+    swarm continues from. The RNG's state is kept exactly, so the draws that follow are the same."""
+
+    iteration: int
+    pos: np.ndarray  # (particles, dim)
+    vel: np.ndarray
+    best: np.ndarray  # each particle's best position so far
+    best_cost: np.ndarray  # (particles,)
+    rng: dict[str, Any]  # numpy's PCG64 bit_generator.state
+
+    def record(self) -> dict[str, Any]:
+        """As a store's record: arrays of floats only (the RNG's 128-bit words in 32-bit pieces, exact)."""
+        st = self.rng["state"]
+        words = [float((int(v) >> (32 * k)) & 0xFFFFFFFF) for v in (st["state"], st["inc"]) for k in range(4)]
+        words += [float(self.rng["has_uint32"]), float(self.rng["uinteger"])]
+        return {"iteration": float(self.iteration), "pos": self.pos, "vel": self.vel, "best": self.best,
+                "best_cost": self.best_cost, "rng": np.array(words)}
+
+    @classmethod
+    def from_record(cls, rec: dict[str, Any]) -> Swarm:
+        w = [int(v) for v in np.asarray(rec["rng"])]
+        state, inc = (sum(w[4 * j + k] << (32 * k) for k in range(4)) for j in (0, 1))
+        rng = {"bit_generator": "PCG64", "state": {"state": state, "inc": inc}, "has_uint32": w[8], "uinteger": w[9]}
+        pos, vel, best, cost = (np.array(rec[k], dtype=float) for k in ("pos", "vel", "best", "best_cost"))
+        return cls(int(rec["iteration"]), pos, vel, best, cost, rng)
+
+
+def kept_swarm(store: PointStore | None) -> Swarm | None:
+    """The last swarm state a store holds (None for none)."""
+    rec = store.done().get(0) if store is not None else None
+    return Swarm.from_record(rec[0]) if rec is not None and rec[0] is not None else None
+
+
+def _pso(f, dim: int, bounds: tuple[float, float], seed: int, n: int, iters: int,  # type: ignore[no-untyped-def]
+         store: PointStore | None = None) -> tuple[np.ndarray, int]:
+    """Global-best particle swarm (inertia 0.7, c1 = c2 = 1.5) on x ∈ [lo, hi]^dim; deterministic per seed.
+    With a ``store``, the state after each iteration replaces the one kept before (one record, written
+    whole or not at all), and a kept state is continued from."""
     rng = np.random.default_rng(seed)
     lo, hi = bounds
-    pos = rng.uniform(lo, hi, size=(n, dim))
-    pos[0] = 1.0  # the starting values are one of the particles
-    vel = rng.uniform(-(hi - lo), hi - lo, size=(n, dim)) * 0.1
-    cost = np.array([f(p) for p in pos])
-    best, best_cost = pos.copy(), cost.copy()
-    g = int(np.argmin(cost))
-    for _ in range(iters):
+    s = kept_swarm(store)
+    if s is not None:
+        if s.pos.shape != (n, dim):
+            raise InputError("--resume", f"the kept swarm has {s.pos.shape} particles x parameters, not {(n, dim)}")
+        rng.bit_generator.state = s.rng
+        pos, vel, best, best_cost, start = s.pos, s.vel, s.best.copy(), s.best_cost.copy(), s.iteration
+    else:
+        pos = rng.uniform(lo, hi, size=(n, dim))
+        pos[0] = 1.0  # the starting values are one of the particles
+        vel = rng.uniform(-(hi - lo), hi - lo, size=(n, dim)) * 0.1
+        cost = np.array([f(p) for p in pos])
+        best, best_cost, start = pos.copy(), cost.copy(), 0
+        _keep_swarm(store, Swarm(0, pos, vel, best, best_cost, rng.bit_generator.state))
+    g = int(np.argmin(best_cost))
+    for it in range(start, iters):
         r1, r2 = rng.random((n, dim)), rng.random((n, dim))
         vel = 0.7 * vel + 1.5 * r1 * (best - pos) + 1.5 * r2 * (best[g] - pos)
         pos = np.clip(pos + vel, lo, hi)
@@ -231,4 +284,10 @@ def _pso(f, dim: int, bounds: tuple[float, float], seed: int, n: int, iters: int
         better = cost < best_cost
         best[better], best_cost[better] = pos[better], cost[better]
         g = int(np.argmin(best_cost))
+        _keep_swarm(store, Swarm(it + 1, pos, vel, best, best_cost, rng.bit_generator.state))
     return best[g], n * (iters + 1)
+
+
+def _keep_swarm(store: PointStore | None, s: Swarm) -> None:
+    if store is not None:
+        store.keep({0: (s.record(), "")})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides
@@ -35,6 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", required=True, help="parameters to fit, e.g. E_NiTi,A_lambda1,A_lambda2")
     p.add_argument("--method", choices=["lsq", "pso"], default="lsq", help="least squares (default) or particle swarm")
     p.add_argument("--seed", type=int, default=0, help="PSO seed (default 0)")
+    p.add_argument("--particles", type=int, default=24, help="PSO particles (default 24)")
+    p.add_argument("--iterations", type=int, default=60, help="PSO iterations (default 60)")
+    p.add_argument("--out", metavar="FILE.json|FILE.nc", help="write the calibration (JSON, or NetCDF for .nc)")
+    p.add_argument("--resume", action="store_true",
+                   help="--method pso: continue an interrupted run to the same --out from its last kept iteration "
+                        "(the swarm's state is kept in FILE.parts/ after every iteration)")
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p)
     p.set_defaults(func=run)
@@ -52,9 +59,47 @@ def run(args: argparse.Namespace) -> int:
     for n in names:
         if n not in FITTABLE:
             raise InputError("--fit", f"cannot fit {n!r}; fittable: {', '.join(FITTABLE)}")
+    if args.out is not None and not args.out.lower().endswith((".json", ".nc")):
+        raise InputError("--out", f"{args.out!r} must end in .json or .nc (NetCDF)")
+    if args.resume and (args.out is None or args.method != "pso"):
+        raise InputError("--resume", "needs --method pso and --out: the swarm's state is kept beside its output")
+    for opt, v in (("--particles", args.particles), ("--iterations", args.iterations)):
+        if v < 1:
+            raise InputError(opt, f"must be at least 1, got {v}")
     fixed = overrides(args)
     meas = read_measurements(args.data)
-    c = calibrate(meas, names, fixed, method=args.method, seed=args.seed)
+    store = None
+    if args.out is not None and args.method == "pso":
+        from pathlib import Path
+
+        from softbot.interfaces.sweep_store import SweepStore
+        from softbot.studies.calibrate import kept_swarm
+
+        spec = {"command": "calibrate", "data": Path(args.data).read_text(), "fit": names, "parameters": fixed,
+                "seed": args.seed, "particles": args.particles, "iterations": args.iterations}
+        store = SweepStore.open(args.out, spec, resume=args.resume)
+        if args.resume:
+            s = kept_swarm(store)
+            k = s.iteration if s is not None else 0
+            sys.stderr.write(f"softbot calibrate: resuming: {k} of {args.iterations} iterations kept, "
+                             f"{args.iterations - k} to compute\n")
+    try:
+        c = calibrate(meas, names, fixed, method=args.method, seed=args.seed, particles=args.particles,
+                      pso_iters=args.iterations, store=store)
+    except KeyboardInterrupt:
+        from softbot.studies.calibrate import kept_swarm
+
+        s = kept_swarm(store)
+        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
+            " (give --out to keep the swarm's state)"
+        sys.stderr.write(f"softbot calibrate: interrupted: {s.iteration if s else 0} iterations kept{where}\n")
+        return 130
+    if args.out is not None:
+        from softbot.interfaces.writers import write_result
+
+        write_result(c, args.out)
+        if store is not None:
+            store.remove()  # the output holds the answer now
     if args.plot:
         from softbot.interfaces.plots import plot_residuals
 
@@ -72,4 +117,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"mean absolute error {c.mape_percent:.3g} % (the paper reports 7.34 % on its data), "
               f"max {c.max_abs_error_deg:.3g} deg; {'converged' if c.converged else 'NOT converged'}: {c.message}")
     print_flags(c.flags)
+    if args.out is not None:
+        print(f"wrote {args.out}")
     return 0
