@@ -41,6 +41,11 @@ a thousandth of their σ), its condition number, the combinations of ln p that t
 singular vectors with non-zero singular value) and those they leave free (null space). A parameter
 with a component above 1e-3 in the free space has no finite standard error. Parameters that no target
 sees at the start (zero Jacobian column) are held at their start value.
+
+Every model evaluation (parameters -> outputs, parameters -> Jacobian columns) goes through a
+``Memo`` keyed by the exact parameter values. Given a store (``--out``, ``--resume``), each one is kept
+there as it is computed; a resumed fit replays the optimizer from the start, answering every evaluation
+it finds in the memo, so it takes the same steps to the same result without computing one twice.
 """
 
 from __future__ import annotations
@@ -58,6 +63,7 @@ from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.robotfile.document import resolve_name, with_values
 from softbot.robotfile.frame_robot import load as load_frame_robot
 from softbot.studies.kinds import kind_module
+from softbot.studies.sweep import PointStore
 from softbot.units import Q_, parse_quantity
 
 if TYPE_CHECKING:
@@ -523,8 +529,57 @@ def identifiability(Jw: np.ndarray, names: Sequence[str]) -> dict[str, Any]:
     }
 
 
+class Memo:
+    """Model evaluations by the exact parameter values that gave them: ``kind`` ("outputs" or
+    "jacobian"), the Jacobian's parameter columns and the full parameter vector (SI) make the key.
+    With a store, each computed one is kept there at once (one record per evaluation, written whole or
+    not at all), and those an interrupted run kept answer again without being computed."""
+
+    KINDS = ("outputs", "jacobian")
+
+    def __init__(self, store: PointStore | None = None):
+        self.store = store
+        self.known: dict[tuple[str, tuple[int, ...], bytes], np.ndarray] = {}
+        self.kept: set[tuple[str, tuple[int, ...], bytes]] = set()
+        self.replayed = 0  # answered from an earlier run's kept evaluations
+        self.computed = 0
+        done = store.done() if store is not None else {}
+        for rec, _ in done.values():
+            if rec is not None:
+                key = self._key(self.KINDS[int(rec["kind"])], [int(c) for c in np.atleast_1d(rec["cols"])],
+                                np.atleast_1d(rec["values"]))
+                self.known[key] = np.asarray(rec["value"], dtype=float)
+        self.kept = set(self.known)
+        self._next = max(done, default=-1) + 1
+
+    @staticmethod
+    def _key(kind: str, cols: Sequence[int], values: np.ndarray) -> tuple[str, tuple[int, ...], bytes]:
+        return kind, tuple(int(c) for c in cols), np.asarray(values, dtype=float).tobytes()
+
+    def __len__(self) -> int:
+        return len(self.known)
+
+    def get(self, kind: str, cols: Sequence[int], values: np.ndarray, compute: Callable[[], np.ndarray]) -> np.ndarray:
+        key = self._key(kind, cols, values)
+        if key in self.known:
+            if key in self.kept:
+                self.kept.discard(key)  # replayed once; a later ask of the same values is this run's own
+                self.replayed += 1
+            return self.known[key]
+        value = np.asarray(compute(), dtype=float)
+        self.computed += 1
+        self.known[key] = value
+        if self.store is not None:
+            rec = {"kind": float(self.KINDS.index(kind)), "cols": np.asarray(cols, dtype=float),
+                   "values": np.asarray(values, dtype=float), "value": value}
+            self.store.keep({self._next: (rec, "")})
+            self._next += 1
+        return value
+
+
 def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
-        jacobian: str = "implicit", max_nfev: int = 50) -> FitResult:
+        jacobian: str = "implicit", max_nfev: int = 50, memo: Memo | None = None) -> FitResult:
+    """``memo``: where the model evaluations are looked up and kept (``Memo``; default one in memory)."""
     from scipy.optimize import least_squares
 
     if not free:
@@ -546,26 +601,33 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
     ts = np.array([t.sigma for t in targets])
     p0 = np.array([p.value for p in params])
     jac_fn = jacobian_implicit if jacobian == "implicit" else jacobian_fd
+    memo = memo if memo is not None else Memo()
     cache: dict[bytes, dict[str, float]] = {}
     count = [0]
+    every = list(range(len(params)))
+
+    def evaluate_at(x: np.ndarray) -> np.ndarray:
+        try:
+            y = evaluate(with_parameters(doc, params, p0 * x), names)
+        except InputError as exc:
+            at = ", ".join(f"{pp.name} = {v:.6g}" for pp, v in zip(params, p0 * x, strict=True))
+            raise InputError(
+                "--free", f"the model fails at {at} ({exc.message}); the targets may be inconsistent, "
+                "or narrow the search with --set / fewer free parameters"
+            ) from None
+        return np.array([y[n] for n in names])
 
     def outputs(x: np.ndarray) -> dict[str, float]:
         key = np.asarray(x, dtype=float).tobytes()
         if key not in cache:
             count[0] += 1
-            try:
-                cache[key] = evaluate(with_parameters(doc, params, p0 * x), names)
-            except InputError as exc:
-                at = ", ".join(f"{pp.name} = {v:.6g}" for pp, v in zip(params, p0 * x, strict=True))
-                raise InputError(
-                    "--free", f"the model fails at {at} ({exc.message}); the targets may be inconsistent, "
-                    "or narrow the search with --set / fewer free parameters"
-                ) from None
+            y = memo.get("outputs", every, p0 * x, lambda: evaluate_at(x))
+            cache[key] = {n: float(v) for n, v in zip(names, y, strict=True)}
         return cache[key]
 
     # parameters the targets do not see at the start are held there (a zero gradient gives the trust
     # region no direction, only noise) and reported as not identifiable
-    J0 = jac_fn(doc, params, p0, names) / ts[:, None]
+    J0 = memo.get("jacobian", every, p0, lambda: jac_fn(doc, params, p0, names)) / ts[:, None]
     moving = np.linalg.norm(J0, axis=0) > RANK_ATOL
     idx = np.nonzero(moving)[0]
 
@@ -582,7 +644,8 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
         # d r / d x_j = (d y / d ln p_j) / x_j / σ  (x = p / p0)
         x = full(xm)
         sub = [params[i] for i in idx]
-        Jl = jac_fn(with_parameters(doc, params, p0 * x), sub, (p0 * x)[idx], names)
+        Jl = memo.get("jacobian", idx.tolist(), p0 * x,
+                      lambda: jac_fn(with_parameters(doc, params, p0 * x), sub, (p0 * x)[idx], names))
         return Jl / ts[:, None] / xm[None, :]
 
     # each parameter stays within a factor BOUND of its start (positive ones keep their sign)
@@ -594,7 +657,7 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
         x, success, message = np.ones(len(params)), False, "no free parameter changes any target"
     p = p0 * x
     y = outputs(x)
-    Jl = jac_fn(doc, params, p, names) / ts[:, None]  # weighted, per ln p
+    Jl = memo.get("jacobian", every, p, lambda: jac_fn(doc, params, p, names)) / ts[:, None]  # weighted, per ln p
     ident = identifiability(Jl, free)
     # covariance of ln p from the identifiable subspace; parameters touching the null space: inf
     _, s, Vt = np.linalg.svd(Jl, full_matrices=True)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.common import add_set_option, parse_sets, print_json, print_table
@@ -33,13 +34,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--jacobian", choices=["implicit", "fd"], default="implicit",
                    help="implicit: eigenvalue/adjoint derivatives (default); fd: central differences")
     p.add_argument("--max-evaluations", type=int, default=50, dest="max_nfev")
+    p.add_argument("--out", metavar="FILE.json|FILE.nc", help="write the fit (JSON, or NetCDF for .nc)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted fit to the same --out: every model evaluation is kept in "
+                        "FILE.parts/ as it is computed, and the resumed fit replays the optimizer from them")
     add_set_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from softbot.studies.fit import fit, parse_target
+    from softbot.studies.fit import Memo, fit, parse_target
 
     names = [n.strip() for n in args.free.split(",")]
     if any(not n for n in names):
@@ -48,9 +53,38 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--target", "give at least one, e.g. --target 'f1=22.79 Hz'")
     if args.max_nfev < 1:
         raise InputError("--max-evaluations", "must be at least 1")
+    if args.out is not None and not args.out.lower().endswith((".json", ".nc")):
+        raise InputError("--out", f"{args.out!r} must end in .json or .nc (NetCDF)")
+    if args.resume and args.out is None:
+        raise InputError("--resume", "needs --out: the interrupted run's evaluations are kept beside its output")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
     targets = [parse_target(t) for t in args.target]
-    r = fit(doc, names, targets, jacobian=args.jacobian, max_nfev=args.max_nfev)
+    store = None
+    if args.out is not None:
+        from softbot.interfaces.sweep_store import SweepStore
+
+        spec = {"command": "fit", "robot": doc, "free": names, "target": args.target, "jacobian": args.jacobian,
+                "max_nfev": args.max_nfev}
+        store = SweepStore.open(args.out, spec, resume=args.resume)
+    memo = Memo(store)
+    if args.resume:
+        sys.stderr.write(f"softbot fit: resuming: {len(memo)} evaluations kept; the fit is replayed from the "
+                         "start, answering from them\n")
+    try:
+        r = fit(doc, names, targets, jacobian=args.jacobian, max_nfev=args.max_nfev, memo=memo)
+    except KeyboardInterrupt:
+        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
+            " (give --out to keep finished evaluations)"
+        sys.stderr.write(f"softbot fit: interrupted: {len(memo)} evaluations kept{where}\n")
+        return 130
+    if store is not None:
+        sys.stderr.write(f"softbot fit: evaluations: {memo.replayed} replayed, {memo.computed} computed\n")
+    if args.out is not None:
+        from softbot.interfaces.writers import write_result
+
+        write_result(r, args.out)
+        if store is not None:
+            store.remove()  # the output holds the answer now
     if args.json:
         print_json(r.to_json())
         return 0

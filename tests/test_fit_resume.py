@@ -1,0 +1,105 @@
+"""An interrupted fit loses nothing (issue 10, item 4): every model evaluation is kept as it is
+computed; killed with SIGKILL after some, then resumed, the fit replays the optimizer from the start,
+answering the kept evaluations from the memo, computes only the others, and writes the very file an
+uninterrupted run writes."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROBOT = Path(__file__).resolve().parents[1] / "examples" / "bristle_robot.toml"
+STOP = 5  # the killed run is held once 5 evaluations are kept
+# the CLI run, held (announced on stderr) after a given number of kept evaluations, so the test
+# kills it at a known evaluation however fast they are
+WRAP = """
+import sys, time
+from softbot.interfaces.sweep_store import SweepStore
+real, n = SweepStore.keep, [0]
+def counted(self, records):
+    real(self, records)
+    n[0] += 1
+    if n[0] == int(sys.argv[1]):
+        sys.stderr.write("held\\n")
+        sys.stderr.flush()
+        time.sleep(600)
+SweepStore.keep = counted
+from softbot.interfaces.cli.main import main
+sys.exit(main(sys.argv[2:]))
+"""
+COUNTS = re.compile(r"evaluations: (\d+) replayed, (\d+) computed")
+
+
+def _cmd(out: Path, hold_after: int = 10**6, *extra: str) -> list[str]:
+    return [sys.executable, "-c", WRAP, str(hold_after), "fit", str(ROBOT), "--free", "L_BD",
+            "--target", "f1=22.79 Hz", "--out", str(out), *extra]
+
+
+def _held(out: Path, hold_after: int, sig: signal.Signals) -> subprocess.Popen[str]:
+    proc = subprocess.Popen(_cmd(out, hold_after), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if line.strip() == "held":
+            break
+    else:
+        proc.wait()
+        pytest.fail("the fit ended before it could be interrupted")
+    proc.send_signal(sig)
+    return proc
+
+
+def _counts(stderr: str) -> tuple[int, int]:
+    m = COUNTS.search(stderr)
+    assert m, stderr
+    return int(m.group(1)), int(m.group(2))
+
+
+def test_a_killed_fit_replays_to_the_uninterrupted_result(tmp_path: Path) -> None:
+    ref = tmp_path / "ref.json"
+    done = subprocess.run(_cmd(ref), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    replayed, total = _counts(done.stderr)
+    assert replayed == 0 and total > STOP
+    assert not (tmp_path / "ref.json.parts").exists(), "a finished fit leaves no store behind"
+
+    out, parts = tmp_path / "out.json", tmp_path / "out.json.parts"
+    proc = _held(out, STOP, signal.SIGKILL)
+    proc.wait()
+    assert not out.exists(), "a killed fit wrote its output"
+    assert len(list(parts.glob("chunk-*.nc"))) == STOP and not list(parts.glob("*.part"))
+
+    again = subprocess.run(_cmd(out), capture_output=True, text=True, timeout=600)
+    assert again.returncode == 2 and "--resume" in again.stderr, "a kept run is never overwritten silently"
+
+    done = subprocess.run(_cmd(out, 10**6, "--resume"), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert f"resuming: {STOP} evaluations kept" in done.stderr
+    assert _counts(done.stderr) == (STOP, total - STOP), "a kept evaluation was computed again"
+    assert out.read_text() == ref.read_text()
+    assert not parts.exists()
+    print(f"\nfit resume: killed after {STOP} of {total} model evaluations; resumed, {STOP} replayed from the "
+          f"memo and {total - STOP} computed; the result equals the uninterrupted run's")
+
+
+def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path: Path) -> None:
+    out = tmp_path / "f.nc"
+    proc = _held(out, 2, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert (f"interrupted: 2 evaluations kept in {out}.parts; run the same command with --resume to continue"
+            in err)
+
+
+def test_resume_needs_an_output_and_a_kept_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from softbot.interfaces.cli.main import main
+
+    base = ["fit", str(ROBOT), "--free", "L_BD", "--target", "f1=22.79 Hz", "--resume"]
+    assert main(base) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "x.json")]) == 2
+    assert "no interrupted run" in capsys.readouterr().err
