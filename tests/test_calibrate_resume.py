@@ -15,8 +15,9 @@ import pytest
 DATA = Path(__file__).resolve().parents[1] / "examples" / "synthetic_block_measurements.csv"
 ITERS, STOP = 8, 3  # the killed run is held once the state after iteration 3 is kept
 # the CLI run with the store's writes counted (printed at exit) and, after a given number of them,
-# held (announced on stderr), so the test kills it at a known iteration however fast iterations are
-WRAP = """
+# held (announced on stderr), so the test kills it at a known place however fast the steps are
+# (test_fit_resume holds its fits with it too)
+HOLD = """
 import atexit, sys, time
 from softbot.interfaces.sweep_store import SweepStore
 real, n = SweepStore.keep, [0]
@@ -35,23 +36,31 @@ sys.exit(main(sys.argv[2:]))
 
 
 def _cmd(out: Path, hold_after: int = 10**6, *extra: str) -> list[str]:
-    return [sys.executable, "-c", WRAP, str(hold_after), "calibrate", str(DATA), "--fit", "E_NiTi,A_lambda2",
+    return [sys.executable, "-c", HOLD, str(hold_after), "calibrate", str(DATA), "--fit", "E_NiTi,A_lambda2",
             "--method", "pso", "--particles", "5", "--iterations", str(ITERS), "--seed", "7", "--out", str(out),
             *extra]
 
 
-def _held(out: Path, hold_after: int, sig: signal.Signals) -> subprocess.Popen[str]:
-    """The run, stopped with ``sig`` once it is held (the state after iteration hold_after - 1 kept)."""
-    proc = subprocess.Popen(_cmd(out, hold_after), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+def held(cmd: list[str], sig: signal.Signals) -> subprocess.Popen[str]:
+    """The HOLD-wrapped run ``cmd``, sent ``sig`` once it is held."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     assert proc.stderr is not None
     for line in proc.stderr:
         if line.strip() == "held":
             break
     else:
         proc.wait()
-        pytest.fail("the calibration ended before it could be interrupted")
+        pytest.fail("the run ended before it could be interrupted")
     proc.send_signal(sig)
     return proc
+
+
+def assert_ctrl_c_line(cmd: list[str], kept: str, parts: Path) -> None:
+    """Ctrl-C (SIGINT) on the held run ``cmd``: exit 130 and the one line saying what is kept where."""
+    proc = held(cmd, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert f"interrupted: {kept} kept in {parts}; run the same command with --resume to continue" in err
 
 
 def test_a_killed_swarm_resumes_to_the_uninterrupted_result(tmp_path: Path) -> None:
@@ -62,7 +71,7 @@ def test_a_killed_swarm_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
     assert not (tmp_path / "ref.json.parts").exists(), "a finished run leaves no store behind"
 
     out, parts = tmp_path / "out.json", tmp_path / "out.json.parts"
-    proc = _held(out, STOP + 1, signal.SIGKILL)
+    proc = held(_cmd(out, STOP + 1), signal.SIGKILL)  # placed, then iterations 1..STOP kept
     proc.wait()
     assert not out.exists(), "a killed run wrote its output"
     assert len(list(parts.glob("chunk-*.nc"))) == 1 and not list(parts.glob("*.part"))
@@ -84,11 +93,7 @@ def test_a_killed_swarm_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
 
 def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path: Path) -> None:
     out = tmp_path / "c.nc"
-    proc = _held(out, 3, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130
-    assert (f"interrupted: 2 iterations kept in {out}.parts; run the same command with --resume to continue"
-            in err)
+    assert_ctrl_c_line(_cmd(out, 3), "2 iterations", tmp_path / "c.nc.parts")
 
 
 def test_resume_needs_pso_and_an_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -13,44 +13,16 @@ from pathlib import Path
 
 import pytest
 
+from test_calibrate_resume import HOLD, assert_ctrl_c_line, held
+
 ROBOT = Path(__file__).resolve().parents[1] / "examples" / "bristle_robot.toml"
 STOP = 5  # the killed run is held once 5 evaluations are kept
-# the CLI run, held (announced on stderr) after a given number of kept evaluations, so the test
-# kills it at a known evaluation however fast they are
-WRAP = """
-import sys, time
-from softbot.interfaces.sweep_store import SweepStore
-real, n = SweepStore.keep, [0]
-def counted(self, records):
-    real(self, records)
-    n[0] += 1
-    if n[0] == int(sys.argv[1]):
-        sys.stderr.write("held\\n")
-        sys.stderr.flush()
-        time.sleep(600)
-SweepStore.keep = counted
-from softbot.interfaces.cli.main import main
-sys.exit(main(sys.argv[2:]))
-"""
 COUNTS = re.compile(r"evaluations: (\d+) replayed, (\d+) computed")
 
 
 def _cmd(out: Path, hold_after: int = 10**6, *extra: str) -> list[str]:
-    return [sys.executable, "-c", WRAP, str(hold_after), "fit", str(ROBOT), "--free", "L_BD",
+    return [sys.executable, "-c", HOLD, str(hold_after), "fit", str(ROBOT), "--free", "L_BD",
             "--target", "f1=22.79 Hz", "--out", str(out), *extra]
-
-
-def _held(out: Path, hold_after: int, sig: signal.Signals) -> subprocess.Popen[str]:
-    proc = subprocess.Popen(_cmd(out, hold_after), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    assert proc.stderr is not None
-    for line in proc.stderr:
-        if line.strip() == "held":
-            break
-    else:
-        proc.wait()
-        pytest.fail("the fit ended before it could be interrupted")
-    proc.send_signal(sig)
-    return proc
 
 
 def _counts(stderr: str) -> tuple[int, int]:
@@ -68,7 +40,7 @@ def test_a_killed_fit_replays_to_the_uninterrupted_result(tmp_path: Path) -> Non
     assert not (tmp_path / "ref.json.parts").exists(), "a finished fit leaves no store behind"
 
     out, parts = tmp_path / "out.json", tmp_path / "out.json.parts"
-    proc = _held(out, STOP, signal.SIGKILL)
+    proc = held(_cmd(out, STOP), signal.SIGKILL)
     proc.wait()
     assert not out.exists(), "a killed fit wrote its output"
     assert len(list(parts.glob("chunk-*.nc"))) == STOP and not list(parts.glob("*.part"))
@@ -87,19 +59,12 @@ def test_a_killed_fit_replays_to_the_uninterrupted_result(tmp_path: Path) -> Non
 
 
 def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path: Path) -> None:
-    out = tmp_path / "f.nc"
-    proc = _held(out, 2, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130
-    assert (f"interrupted: 2 evaluations kept in {out}.parts; run the same command with --resume to continue"
-            in err)
+    assert_ctrl_c_line(_cmd(tmp_path / "f.nc", 2), "2 evaluations", tmp_path / "f.nc.parts")
 
 
 def test_resume_needs_an_output_and_a_kept_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from softbot.interfaces.cli.main import main
 
     base = ["fit", str(ROBOT), "--free", "L_BD", "--target", "f1=22.79 Hz", "--resume"]
-    assert main(base) == 2
-    assert "--resume" in capsys.readouterr().err
-    assert main([*base, "--out", str(tmp_path / "x.json")]) == 2
-    assert "no interrupted run" in capsys.readouterr().err
+    for extra, why in (([], "--resume"), (["--out", str(tmp_path / "x.json")], "no interrupted run")):
+        assert main(base + extra) == 2 and why in capsys.readouterr().err

@@ -183,3 +183,13 @@ class SweepStore:
 
     def remove(self) -> None:
         shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def interrupted(command: str, kept: int, what: str, store: SweepStore | None) -> int:
+    """Ctrl-C's one line on stderr (how much ``store`` keeps and how to go on), and the exit status."""
+    import sys
+
+    where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
+        f" (give --out to keep finished {what})"
+    sys.stderr.write(f"softbot {command}: interrupted: {kept} {what} kept{where}\n")
+    return 130

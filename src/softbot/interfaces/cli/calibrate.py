@@ -87,13 +87,11 @@ def run(args: argparse.Namespace) -> int:
         c = calibrate(meas, names, fixed, method=args.method, seed=args.seed, particles=args.particles,
                       pso_iters=args.iterations, store=store)
     except KeyboardInterrupt:
+        from softbot.interfaces.sweep_store import interrupted
         from softbot.studies.calibrate import kept_swarm
 
         s = kept_swarm(store)
-        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
-            " (give --out to keep the swarm's state)"
-        sys.stderr.write(f"softbot calibrate: interrupted: {s.iteration if s else 0} iterations kept{where}\n")
-        return 130
+        return interrupted("calibrate", s.iteration if s is not None else 0, "iterations", store)
     if args.out is not None:
         from softbot.interfaces.writers import write_result
 

@@ -73,10 +73,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         r = fit(doc, names, targets, jacobian=args.jacobian, max_nfev=args.max_nfev, memo=memo)
     except KeyboardInterrupt:
-        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
-            " (give --out to keep finished evaluations)"
-        sys.stderr.write(f"softbot fit: interrupted: {len(memo)} evaluations kept{where}\n")
-        return 130
+        from softbot.interfaces.sweep_store import interrupted
+
+        return interrupted("fit", len(memo), "evaluations", store)
     if store is not None:
         sys.stderr.write(f"softbot fit: evaluations: {memo.replayed} replayed, {memo.computed} computed\n")
     if args.out is not None:
@@ -103,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
     for label, key in (("fixed by the targets", "fixed"), ("left free           ", "free")):
         for c in idf[key]:
             print(f"  {label}: {_combo(c['ln_combination'])}  (singular value {c['singular_value']:.3g})")
+    if args.out is not None:
+        print(f"wrote {args.out}")
     return 0
 
 

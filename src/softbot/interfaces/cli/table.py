@@ -70,11 +70,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         t = chunked_table(voltages, loads, sets, store=store, chunk=args.chunk)
     except KeyboardInterrupt:
-        kept = len(store.finished()) if store is not None else 0
-        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
-            " (give --out to keep finished designs)"
-        sys.stderr.write(f"softbot table: interrupted: {kept} designs kept{where}\n")
-        return 130
+        from softbot.interfaces.sweep_store import interrupted
+
+        return interrupted("table", len(store.finished()) if store is not None else 0, "designs", store)
     if args.out:
         from softbot.interfaces import writers
 
