@@ -98,3 +98,22 @@ def test_resume_needs_an_output_and_a_kept_run(tmp_path: Path, capsys: pytest.Ca
     assert "--resume" in capsys.readouterr().err
     assert main(["table", "--resume", "--out", str(tmp_path / "x.csv")]) == 2
     assert "no interrupted run" in capsys.readouterr().err
+
+
+def test_a_store_held_by_a_live_run_is_neither_shared_nor_refused(tmp_path: Path) -> None:
+    """Two live runs to one output: the second keeps nothing (its output is still written whole) rather
+    than mixing its chunks into the first's store; a store nobody holds is an interrupted run's."""
+    from softbot.errors import InputError
+    from softbot.interfaces.sweep_store import SweepStore
+
+    out = tmp_path / "t.csv"
+    first = SweepStore.claim(out, {"a": 1}, resume=False)
+    assert first is not None
+    assert SweepStore.claim(out, {"a": 2}, resume=False) is None
+    with pytest.raises(InputError, match="still going"):
+        SweepStore.claim(out, {"a": 1}, resume=True)
+    first._lock.close()  # the run ends without finishing: its store is left, and now nobody holds it
+    with pytest.raises(InputError, match="--resume"):
+        SweepStore.claim(out, {"a": 1}, resume=False)
+    again = SweepStore.claim(out, {"a": 1}, resume=True)
+    assert again is not None and again.digest == first.digest

@@ -47,6 +47,7 @@ class SweepStore:
         self.folder = Path(folder)
         self.spec = spec
         self.digest = spec_digest(spec)
+        self._lock: Any = None  # held while a run writes here (``claim``)
 
     @classmethod
     def open(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore:
@@ -71,6 +72,38 @@ class SweepStore:
             atomic_write_text(manifest, json.dumps({"digest": store.digest, "spec": spec}, default=str, indent=1))
         except OSError as exc:
             raise InputError("--out", f"cannot write to {str(folder)!r}: {exc.strerror or exc}") from None
+        return store
+
+    @classmethod
+    def claim(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore | None:
+        """``open`` for a run that may meet another live run to the same ``output``: the store is held
+        (an advisory lock on ``OUT.parts/lock``, let go by the system however the process ends) while the
+        run lives. If a live run holds it, this run keeps nothing (None) and its output is still written
+        whole (``atomic_write``: the last to finish wins); a store no live run holds is an interrupted
+        run's, refused without ``--resume`` as ``open`` refuses it."""
+        import fcntl
+
+        folder = Path(str(output) + ".parts")
+        if resume and not (folder / "manifest.json").exists():
+            return cls.open(output, spec, resume)  # nothing to resume: open says so
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            lock = open(folder / "lock", "a")  # noqa: SIM115 (held for the run's life, closed at exit)
+        except OSError as exc:
+            raise InputError("--out", f"cannot write to {str(folder)!r}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            if resume:
+                raise InputError("--resume", f"{str(folder)!r} is in use by a run that is still going") from None
+            import sys
+
+            sys.stderr.write(f"softbot: another run is writing {str(output)!r} now; this one keeps nothing as it "
+                             "goes (its output is still written whole)\n")
+            return None
+        store = cls.open(output, spec, resume)
+        store._lock = lock
         return store
 
     def _files(self) -> list[Path]:

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
         spec = {"command": "calibrate", "data": Path(args.data).read_text(), "fit": names, "parameters": fixed,
                 "seed": args.seed, "particles": args.particles, "iterations": args.iterations}
-        store = SweepStore.open(args.out, spec, resume=args.resume)
+        store = SweepStore.claim(args.out, spec, resume=args.resume)
         if args.resume:
             s = kept_swarm(store)
             k = s.iteration if s is not None else 0

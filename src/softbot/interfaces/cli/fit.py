@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
 
         spec = {"command": "fit", "robot": doc, "free": names, "target": args.target, "jacobian": args.jacobian,
                 "max_nfev": args.max_nfev}
-        store = SweepStore.open(args.out, spec, resume=args.resume)
+        store = SweepStore.claim(args.out, spec, resume=args.resume)
     memo = Memo(store)
     if args.resume:
         sys.stderr.write(f"softbot fit: resuming: {len(memo)} evaluations kept; the fit is replayed from the "

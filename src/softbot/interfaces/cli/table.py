@@ -63,8 +63,8 @@ def run(args: argparse.Namespace) -> int:
 
         spec = {"command": "table", "voltage_v": voltages.tolist(), "load_n": loads.tolist(), "parameters": sets,
                 "chunk": args.chunk}
-        store = SweepStore.open(args.out, spec, resume=args.resume)
-        if args.resume:
+        store = SweepStore.claim(args.out, spec, resume=args.resume)
+        if args.resume and store is not None:  # (claim never gives None to --resume)
             kept = len(store.finished())
             sys.stderr.write(f"softbot table: resuming: {kept} of {n} designs kept, {n - kept} to compute\n")
     try:
