@@ -74,8 +74,8 @@ def run(args: argparse.Namespace) -> int:
         from softbot.interfaces.sweep_store import SweepStore
 
         spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
-        store = SweepStore.open(args.out, spec, resume=args.resume)
-        if args.resume:
+        store = SweepStore.claim(args.out, spec, resume=args.resume)
+        if args.resume and store is not None:
             import math
 
             n = math.prod(len(a.values) for a in axes)
@@ -86,11 +86,9 @@ def run(args: argparse.Namespace) -> int:
             result = sw.run_sweep(doc, axes, progress=progress_bar(), peak=peak, peak_of=args.peak_of,
                                   store=store, chunk=args.chunk, executor=executor)
     except KeyboardInterrupt:
-        kept = len(store.finished()) if store is not None else 0
-        where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
-            " (give --out to keep finished points)"
-        sys.stderr.write(f"softbot sweep: interrupted: {kept} points kept{where}\n")
-        return 130
+        from softbot.interfaces.sweep_store import interrupted
+
+        return interrupted("sweep", len(store.finished()) if store is not None else 0, "points", store)
     if args.output is not None and args.output not in result.outputs:
         raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
     from softbot.interfaces import writers
