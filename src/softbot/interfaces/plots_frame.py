@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from softbot.interfaces.files import atomic_savefig  # noqa: E402
+from softbot.interfaces.plots import flag_footer  # noqa: E402
 
 
 def draw_frame(ax: Any, model: Any, u: np.ndarray | None = None, scale: float = 0.0, **kw: Any) -> None:
@@ -98,6 +99,7 @@ def plot_response(
     if title:
         a1.set_title(title, fontsize=10)
     fig.tight_layout()
+    flag_footer(fig, getattr(loc, "flags", ()))
     atomic_savefig(fig, path)
     plt.close(fig)
 

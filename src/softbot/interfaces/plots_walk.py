@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from softbot.interfaces.files import atomic_savefig  # noqa: E402
+from softbot.interfaces.plots import flag_footer  # noqa: E402
 
 
 def plot_trajectories(path: str, g: Any, title: str) -> None:
@@ -35,6 +36,7 @@ def plot_trajectories(path: str, g: Any, title: str) -> None:
     fig.suptitle(f"{title}\n{g.frequency_hz:.4g} Hz, {g.amplitude:.4g} {g.amplitude_unit}: {1e3 * g.speed:.3g} mm/s, "
                  f"{g.regime}", fontsize=10)
     fig.tight_layout()
+    flag_footer(fig, g.flags)
     atomic_savefig(fig, path)
     plt.close(fig)
 
@@ -58,6 +60,8 @@ def plot_speed_frequency(path: str, curves: list[tuple[str, list[Any]]], title: 
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.text(0.01, 0.01, "triangles: the robot jumps (flight higher than walk.jump_height)", fontsize=7, alpha=0.7)
+    fig.text(0.01, -0.01, "triangles: the robot jumps (flight higher than walk.jump_height)", fontsize=7, alpha=0.7,
+             va="top")
+    flag_footer(fig, {f.name: f for _, gaits in curves for g in gaits for f in g.flags}.values(), below=0.05)
     atomic_savefig(fig, path)
     plt.close(fig)
