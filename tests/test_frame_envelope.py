@@ -51,3 +51,19 @@ def test_rotation():
     assert "source:" in flags["rotation_not_small"].reason
     P = 0.095 * 2 * EI / L**2
     assert "rotation_not_small" not in {f.name for f in deflection_flags(m, _tip(m, P))}
+
+
+def test_a_payload_the_frame_cannot_carry_is_flagged(capsys):
+    """`modes` holds the frame's sag under its weight and payload against small deflection: the paper's
+    9 g rides well inside it, 2 kg on the same arch does not."""
+    import json
+    from pathlib import Path
+
+    from softbot.interfaces.cli.main import main
+
+    robot = str(Path(__file__).resolve().parents[1] / "examples" / "bristle_robot.toml")
+    assert main(["modes", robot, "--n", "1", "--set", "payload=9g", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["flags"] == []
+    assert main(["modes", robot, "--n", "1", "--set", "payload=2kg", "--json"]) == 0
+    names = {f["name"] for f in json.loads(capsys.readouterr().out)["flags"]}
+    assert "deflection_not_small" in names

@@ -8,8 +8,11 @@ from __future__ import annotations
 import numpy as np
 
 from softbot import validity
+from softbot.analyses.harmonic import static
+from softbot.analyses.modes import MechanismError
 from softbot.models.frame import FrameModel
 from softbot.results import Flag
+from softbot.units import G
 
 
 def deflection_flags(model: FrameModel, u: np.ndarray) -> tuple[Flag, ...]:
@@ -22,3 +25,16 @@ def deflection_flags(model: FrameModel, u: np.ndarray) -> tuple[Flag, ...]:
         values["deflection_ratio"] = float(validity.deflection_ratio(np.max(np.hypot(u3[:, 0], u3[:, 1])),
                                                                      float(np.min(beams))))
     return validity.check("frame", values)
+
+
+def gravity_flags(model: FrameModel) -> tuple[Flag, ...]:
+    """Flags of the frame's sag under its own weight and its payloads (every mass, g along -y): what
+    the structure carries against small deflection. A frame that is not held (a mechanism) carries
+    nothing statically, and gets no flag here."""
+    ey = np.zeros(model.n_dof)
+    ey[1::3] = 1.0
+    try:
+        u = static(model, -G * (model.M @ ey)).u
+    except MechanismError:
+        return ()
+    return deflection_flags(model, u)

@@ -17,6 +17,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     parse_sets,
+    print_flags,
     print_result,
     print_table,
 )
@@ -84,9 +85,13 @@ def run(args: argparse.Namespace) -> int:
                 [[k, r.strain[k], r.kinetic[k]] for k in r.strain],
             )
         return 0
+    import dataclasses
+
+    from softbot.analyses.frame_envelope import gravity_flags
     from softbot.analyses.modes import modes
 
     res = modes(robot.model, n=args.n)
+    res = dataclasses.replace(res, flags=res.flags + gravity_flags(robot.model))  # the payload it carries
     if args.json:
         print_result(res)
     else:
@@ -95,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
             ["mode", "frequency (Hz)", "symmetry"],
             [[i + 1, f, s] for i, (f, s) in enumerate(zip(res.frequencies_hz, res.symmetry, strict=True))],
         )
+        print_flags(res.flags)
     if args.plot:
         from softbot.interfaces.plots_frame import plot_modes
 
