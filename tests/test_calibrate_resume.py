@@ -18,7 +18,10 @@ ITERS, STOP = 8, 3  # the killed run is held once the state after iteration 3 is
 # held (announced on stderr), so the test kills it at a known place however fast the steps are
 # (test_fit_resume holds its fits with it too)
 HOLD = """
-import atexit, sys, time
+import atexit, signal, sys, time
+# a process started in the background by a non-interactive shell inherits SIGINT ignored (CI may be
+# one): Ctrl-C is what this test sends, so the wrapper takes it the way a terminal's process would
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from softbot.interfaces.sweep_store import SweepStore
 real, n = SweepStore.keep, [0]
 def counted(self, records):

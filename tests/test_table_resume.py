@@ -17,7 +17,10 @@ GRID = ["--voltage", "0:4:1kV", "--load", "0,3g"]
 # the CLI run with the table's chunk solver counted (printed at exit) and, after STOP chunks, held, so
 # the test can kill it at a known place: a real SIGKILL, mid-run, however fast the chunks are
 WRAP = """
-import atexit, sys, time
+import atexit, signal, sys, time
+# a process started in the background by a non-interactive shell inherits SIGINT ignored (CI may be
+# one): Ctrl-C is what this test sends, so the wrapper takes it the way a terminal's process would
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import softbot.studies.table as tb
 real, n = tb.lookup_table, [0, 0]
 def counted(v, w, o=None, ids=None):
