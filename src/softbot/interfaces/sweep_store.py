@@ -218,6 +218,13 @@ class SweepStore:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
+def resuming(command: str, kept: int, total: int, what: str) -> None:
+    """``--resume``'s one line on stderr: how much an earlier run kept and how much is left to compute."""
+    import sys
+
+    sys.stderr.write(f"softbot {command}: resuming: {kept} of {total} {what} kept, {total - kept} to compute\n")
+
+
 def interrupted(command: str, kept: int, what: str, store: SweepStore | None) -> int:
     """Ctrl-C's one line on stderr (how much ``store`` keeps and how to go on), and the exit status."""
     import sys

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides
@@ -72,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and args.method == "pso":
         from pathlib import Path
 
-        from softbot.interfaces.sweep_store import SweepStore
+        from softbot.interfaces.sweep_store import SweepStore, resuming
         from softbot.studies.calibrate import kept_swarm
 
         spec = {"command": "calibrate", "data": Path(args.data).read_text(), "fit": names, "parameters": fixed,
@@ -81,8 +80,7 @@ def run(args: argparse.Namespace) -> int:
         if args.resume:
             s = kept_swarm(store)
             k = s.iteration if s is not None else 0
-            sys.stderr.write(f"softbot calibrate: resuming: {k} of {args.iterations} iterations kept, "
-                             f"{args.iterations - k} to compute\n")
+            resuming("calibrate", k, args.iterations, "iterations")
     try:
         c = calibrate(meas, names, fixed, method=args.method, seed=args.seed, particles=args.particles,
                       pso_iters=args.iterations, store=store)

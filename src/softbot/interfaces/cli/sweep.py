@@ -71,16 +71,14 @@ def run(args: argparse.Namespace) -> int:
     peak = sw.parse_axis(doc, args.peak_over) if args.peak_over else None
     store = None
     if args.out is not None:
-        from softbot.interfaces.sweep_store import SweepStore
+        from softbot.interfaces.sweep_store import SweepStore, resuming
 
         spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
         store = SweepStore.claim(args.out, spec, resume=args.resume)
         if args.resume and store is not None:
             import math
 
-            n = math.prod(len(a.values) for a in axes)
-            kept = len(store.finished())
-            sys.stderr.write(f"softbot sweep: resuming: {kept} of {n} points kept, {n - kept} to compute\n")
+            resuming("sweep", len(store.finished()), math.prod(len(a.values) for a in axes), "points")
     try:
         with cluster(args.workers, args.scheduler) as executor:
             result = sw.run_sweep(doc, axes, progress=progress_bar(), peak=peak, peak_of=args.peak_of,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides, parse_loads, parse_voltages
@@ -59,14 +58,13 @@ def run(args: argparse.Namespace) -> int:
     store = None
     n = 84
     if args.out:
-        from softbot.interfaces.sweep_store import SweepStore
+        from softbot.interfaces.sweep_store import SweepStore, resuming
 
         spec = {"command": "table", "voltage_v": voltages.tolist(), "load_n": loads.tolist(), "parameters": sets,
                 "chunk": args.chunk}
         store = SweepStore.claim(args.out, spec, resume=args.resume)
         if args.resume and store is not None:  # (claim never gives None to --resume)
-            kept = len(store.finished())
-            sys.stderr.write(f"softbot table: resuming: {kept} of {n} designs kept, {n - kept} to compute\n")
+            resuming("table", len(store.finished()), n, "designs")
     try:
         t = chunked_table(voltages, loads, sets, store=store, chunk=args.chunk)
     except KeyboardInterrupt:

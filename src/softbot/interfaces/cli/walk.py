@@ -14,6 +14,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     parse_sets,
+    print_flags,
     print_json,
     print_result,
     print_table,
@@ -135,8 +136,7 @@ def run(args: argparse.Namespace) -> int:
         ["time steps per cycle, modes", f"{g.steps_per_cycle}, {g.n_modes}"],
     ]
     print_table(["quantity", "value"], rows, title=f"walk: {name}")
-    for f in g.flags:
-        print(f"flag {f.name}: {f.reason}")
+    print_flags(g.flags)
     if args.animate:
         anim = out["animation"]
         print(f"wrote {args.animate} ({anim['frames']} frames, deformation x{anim['magnify']:g})")
