@@ -36,8 +36,9 @@ def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: f
     ])
     values: dict[str, object] = {"niti_strain": strain, "voltage": np.asarray(voltage, dtype=float),
                                  "payload": np.atleast_1d(np.asarray(load, dtype=float))}
+    inputs = [envelope_inputs(b) for b in blocks]
     for q in ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction"):
-        values[q] = np.array([envelope_inputs(b)[q] for b in blocks])
+        values[q] = np.array([x[q] for x in inputs])
     if field is not None:
         values["film_field"] = np.asarray(field, dtype=float)
         values["breakdown_field"] = float(min({**PAPER_DEFAULTS, **b}["E_breakdown"] for b in blocks))

@@ -9,7 +9,7 @@ import numpy as np
 
 from softbot import validity
 from softbot.analyses.harmonic import static
-from softbot.analyses.modes import MechanismError
+from softbot.analyses.modes import MechanismError, weight_pattern
 from softbot.models.frame import FrameModel
 from softbot.results import Flag
 from softbot.units import G
@@ -31,10 +31,8 @@ def gravity_flags(model: FrameModel) -> tuple[Flag, ...]:
     """Flags of the frame's sag under its own weight and its payloads (every mass, g along -y): what
     the structure carries against small deflection. A frame that is not held (a mechanism) carries
     nothing statically, and gets no flag here."""
-    ey = np.zeros(model.n_dof)
-    ey[1::3] = 1.0
     try:
-        u = static(model, -G * (model.M @ ey)).u
+        u = static(model, G * weight_pattern(model)).u
     except MechanismError:
         return ()
     return deflection_flags(model, u)

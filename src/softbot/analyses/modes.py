@@ -374,11 +374,16 @@ def static_deflection_rayleigh_hz(model: FrameModel, f: np.ndarray) -> float:
     return float(np.sqrt((q @ model.Kr @ q) / (q @ model.Mr @ q)) / (2 * np.pi))
 
 
+def weight_pattern(model: FrameModel) -> np.ndarray:
+    """The load of the frame's own masses under unit gravity along −y, −M·e_y (N per m/s²)."""
+    ey = np.zeros(model.n_dof)
+    ey[1::3] = 1.0
+    return -(model.M @ ey)
+
+
 def static_deflection_rayleigh(model: FrameModel, drive: np.ndarray | None = None) -> RayleighEstimate:
     """Rayleigh's quotient of the frame's static deflection under ``drive`` (its load pattern), or,
     without one, under its own weight pattern M·e_y: an upper bound of the FEM fundamental."""
     if drive is not None:
         return RayleighEstimate(static_deflection_rayleigh_hz(model, drive), "the drive")
-    ey = np.zeros(model.n_dof)
-    ey[1::3] = 1.0
-    return RayleighEstimate(static_deflection_rayleigh_hz(model, -(model.M @ ey)), "its own weight")
+    return RayleighEstimate(static_deflection_rayleigh_hz(model, weight_pattern(model)), "its own weight")
