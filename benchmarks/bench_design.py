@@ -47,10 +47,14 @@ def run() -> dict:
     for name, grams in (("chain3_exhaustive_unloaded", 0.0), ("chain3_exhaustive_loaded", 3.0)):
         V, W = 2000.0, grams * 1e-3 * blk.G
         compile_s, _, _ = _timed(lambda V=V, W=W: solve_design_chains(table, index, phi, V, W).theta)
+        # the first full-size run after the compile is 20-50 % slower than the following ones (allocation of
+        # the large outputs, the thread pool's first use): a warm-up run, then the fastest of three
+        warm, _, _ = _timed(lambda V=V, W=W: solve_design_chains(table, index, phi, V, W))
         load0 = os.getloadavg()[0]
-        runs = [_timed(lambda V=V, W=W: solve_design_chains(table, index, phi, V, W)) for _ in range(2)]
+        runs = [_timed(lambda V=V, W=W: solve_design_chains(table, index, phi, V, W)) for _ in range(3)]
         load1 = os.getloadavg()[0]
         wall, cpu, r = min(runs, key=lambda x: x[0])
+        median = sorted(x[0] for x in runs)[1]
         theta = np.asarray(r.theta)
         tb = time.perf_counter()
         ref = np.array([fsolve_chain(np.zeros(3), V, W, [cs[i] for i in index[k]]) for k in sample])
@@ -58,7 +62,8 @@ def run() -> dict:
         cases.append({
             "name": name, "unit": "chains/s", "softbot": len(index) / wall, "baseline": base_rate,
             "ratio": len(index) / wall / base_rate, "compile_s": max(0.0, compile_s - wall),
-            "chains": len(index), "wall_s": wall, "cpu_s": cpu, "baseline_extrapolated_s": len(index) / base_rate,
+            "chains": len(index), "wall_s": wall, "median_wall_s": median, "first_run_wall_s": warm,
+            "cpu_s": cpu, "baseline_extrapolated_s": len(index) / base_rate,
             "ok_fraction": float(np.mean(np.asarray(r.ok))),
             "max_abs_diff_vs_fsolve_rad": float(np.max(np.abs(theta[sample] - ref))),
             "load_average_before_after": [load0, load1], "cores": os.cpu_count(),

@@ -101,6 +101,43 @@ def test_beam_search_states_its_bound_and_finds_the_planted_chain():
     assert r.gap is not None and r.gap < 1e-9  # the found error is at or below every pruned bound
 
 
+def test_a_narrow_beam_states_a_rigorous_gap_and_branch_and_bound_closes_it():
+    """Beam 3 keeps the wrong prefixes and misses the planted chain: its stated gap covers the miss (the
+    bound is a real lower bound: at or below the planted error, 0); --prove then finds the planted chain
+    and proves it optimal over the search."""
+    planted, V = (63, 35, 4), 2500.0
+    t = _target(_tip(planted, V, load=0.02), "@ 2.5kV load 0.02N")
+    narrow = design_chain([t], 3, IDS, [[0.0]] * 3, np.array([V]), top_k=2, max_chains=50, beam=3)
+    assert narrow.designs[0].ids != planted and narrow.designs[0].search_error > 1e-3
+    assert narrow.bound is not None and narrow.bound <= 1e-12  # nothing claimed that the planted chain breaks
+    assert narrow.gap == pytest.approx(narrow.designs[0].search_error)
+    proven = design_chain([t], 3, IDS, [[0.0]] * 3, np.array([V]), top_k=2, max_chains=50, beam=3, prove=True)
+    c = proven.certificate
+    assert c is not None and c.proven and c.stopped_at is None
+    assert proven.designs[0].ids == planted and proven.designs[0].error < 1e-9
+    assert proven.gap is not None and proven.gap < 1e-12
+    assert c.solved <= 5 ** 3  # (the whole space here; the bound prunes where the target is far)
+    stopped = design_chain([t], 3, IDS, [[0.0]] * 3, np.array([V]), top_k=2, max_chains=50, beam=3, prove=True,
+                           max_nodes=2)
+    assert stopped.certificate is not None and not stopped.certificate.proven
+    assert stopped.certificate.stopped_at is not None and stopped.bound is not None
+    assert stopped.bound <= proven.designs[0].search_error + 1e-12  # what it reached is still a bound
+
+
+def test_branch_and_bound_prunes_a_far_target():
+    """A target no chain reaches: the bound proves most prefixes hopeless, fewer chains are solved than the
+    space holds, and the proven optimum equals the exhaustive search's."""
+    t = _target(np.array([60e-3, 0.0, -20e-3]), "@ 2kV")
+    ex = design_chain([t], 3, IDS, [[0.0]] * 3, np.array([2000.0]), top_k=1, refine=False)
+    bb = design_chain([t], 3, IDS, [[0.0]] * 3, np.array([2000.0]), top_k=1, max_chains=50, beam=2,
+                      prove=True, refine=False)
+    assert ex.search == "exhaustive" and bb.search == "beam" and bb.certificate is not None
+    assert bb.certificate.proven and bb.certificate.solved < 5 ** 3
+    assert bb.designs[0].ids == ex.designs[0].ids
+    assert bb.designs[0].search_error == pytest.approx(ex.designs[0].search_error, rel=1e-12)
+    assert bb.bound == pytest.approx(ex.designs[0].search_error, rel=1e-12)
+
+
 def test_design_gripper_returns_only_candidates_that_hold_with_the_margin():
     volts = np.arange(0.0, 2801.0, 100.0)
     safety = 1.05

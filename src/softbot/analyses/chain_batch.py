@@ -36,7 +36,7 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
-from softbot.analyses.equilibrium import FixedNewton, batched
+from softbot.analyses.equilibrium import FixedNewton, batched, bucket, pad_rows
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.pytree import pytree_dataclass
@@ -138,15 +138,21 @@ def solve_design_chains(
     gravity_dir: tuple[float, float, float] = (0.0, 0.0, -1.0),
     solver: BatchSolver = DESIGN_SOLVER,
     batch_size: int = 1024,
+    pad: bool = False,
 ) -> ChainBatch:
     """Coupled equilibria of N chains at one voltage and load: ``index`` (N, m) rows into ``table``
-    (base to tip), ``phi`` (N, m) rad. Jitted once per (m, solver, batch size); table and index are
-    arguments. N need not be a multiple of ``batch_size`` (``lax.map`` handles the remainder)."""
+    (base to tip), ``phi`` (N, m) rad. Jitted once per (N, m, solver, batch size); table and index are
+    arguments. N need not be a multiple of ``batch_size`` (``lax.map`` handles the remainder).
+    ``pad``: solve N rounded up to one of a few sizes (``equilibrium.bucket``), for callers whose N
+    changes from call to call."""
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
     v = jnp.asarray(voltage, dtype=float)
     th0 = unloaded_angles(table, v)
-    return _solve(table, th0, jnp.asarray(index), jnp.asarray(phi, dtype=float), v,
-                  jnp.asarray(load, dtype=float), f, jnp.asarray(gravity_dir, dtype=float), solver, batch_size)
+    n = len(index)
+    rows = bucket(n, batch_size) if pad and n else n
+    r = _solve(table, th0, pad_rows(index, rows), pad_rows(jnp.asarray(phi, dtype=float), rows), v,
+               jnp.asarray(load, dtype=float), f, jnp.asarray(gravity_dir, dtype=float), solver, batch_size)
+    return r if rows == n else jax.tree_util.tree_map(lambda a: a[:n], r)
 
 
 @partial(jax.jit, static_argnames=("solver", "batch_size"))

@@ -261,6 +261,22 @@ def batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
     return jax.lax.map(lambda a: fn(*a), xs, batch_size=batch_size)
 
 
+def bucket(n: int, batch_size: int = 1024) -> int:
+    """A row count ≥ n from a small set of sizes (≤ 12.5 % more than n beyond 8 batches), so that jitted
+    batched solves of many different sizes (a branch and bound's levels) compile a few times, not each."""
+    if n <= batch_size:
+        return max(16, 1 << max(0, (n - 1).bit_length()))
+    nb = -(-n // batch_size)
+    step = 1 if nb <= 8 else 1 << (nb.bit_length() - 4)
+    return -(-nb // step) * step * batch_size
+
+
+def pad_rows(x: Any, n: int) -> Any:
+    """``x`` (leading axis ≥ 1) padded to ``n`` rows by repeating its first row."""
+    x = jnp.asarray(x)
+    return x if x.shape[0] == n else jnp.concatenate([x, jnp.repeat(x[:1], n - x.shape[0], axis=0)])
+
+
 @partial(jax.jit, static_argnames=("fn", "batch_size"))
 def _jit_batched(fn: Callable[..., Any], xs: tuple, batch_size: int) -> Any:
     return batched(fn, *xs, batch_size=batch_size)

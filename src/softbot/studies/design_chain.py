@@ -7,15 +7,19 @@ The search, in three steps, each exact for what it claims:
    energies, block weights, tip load) at each target's voltage and load; a target without a voltage
    is evaluated at every voltage of the grid and the best one kept. Where the space is small enough
    (``max_chains``; m = 3 over all 84 designs is 592,704 chains) every chain is evaluated
-   (``exhaustive``). Otherwise a **beam search** grows chains base to tip, keeping the ``beam`` best
-   prefixes by a lower bound on the final error: a prefix's end point E (its blocks at their unloaded
-   angles) can reach no closer to a target than |p − E| − R, R the summed centreline lengths of the
-   blocks still to come (a chord is never longer than its arc). E is the prefix's coupled equilibrium
-   with the blocks still to come lumped as a weight at its end (their mass, plus the tip load). The
-   smallest bound of a pruned prefix is reported: if the best error found is below it, no pruned chain
-   can beat it. The bound is exact for the reach; E is exact for the prefix with the lumped weight, not
-   for the full chain (whose later blocks hang off the prefix at their own centroids), so the bound is
-   reported as that of this model.
+   (``exhaustive``). Otherwise a **beam search** grows chains base to tip, keeping the ``beam`` most
+   promising prefixes at each level, ranked by an estimate: the prefix's coupled equilibrium with the
+   blocks still to come lumped as a weight at its end, and its distance to each target less their
+   reach. The ranking is a heuristic; what the search *states* is rigorous: every pruned prefix gets a
+   lower bound on the error of any completion of it (``analyses.chain_bounds``: the angles each block
+   can take under any load its completion could hang on it, the deviation of the prefix's end those
+   angles allow, and the cone the blocks to come can reach from it), and the smallest is reported with
+   the gap (best search error found less that bound; 0: no chain of the space beats the answer). With
+   ``prove`` a gap is then closed by **branch and bound**: from the root, every prefix whose bound is
+   above the beam's best error is pruned, the rest expanded, and the chains left at the last level all
+   solved; it stops (and says where, with the bound it has) when more than ``max_nodes`` prefixes
+   survive a level. Bounds and gap are on the search error (the table designs, the φ sets, the voltage
+   grid, chains whose batched solve certifies an equilibrium), before refinement.
 2. **Continuous refinement** of free voltages (and, with ``custom``, every block's D, L, λ1 within the
    table's range, the calibrated envelope) by least squares, with the Jacobian through the equilibrium
    by implicit differentiation (θ̂ = θ* − H⁻¹ ∇U(θ*, x) with θ*, H held: exact at θ*, as in
@@ -44,6 +48,7 @@ import numpy as np
 from softbot.analyses.bending import solve_chain, sweep_chain
 from softbot.analyses.block_envelope import block_flags
 from softbot.analyses.chain_batch import solve_design_chains, unloaded_angles
+from softbot.analyses.chain_bounds import angle_grid, prefix_lower_bounds
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models.designs import DESIGN_D, DESIGN_L, DESIGN_LAMBDA1, design
@@ -59,7 +64,8 @@ EXHAUSTIVE_MAX = 2_000_000  # chain evaluations (chains × targets × voltages) 
 CUSTOM_BOUNDS = {"D": (DESIGN_D[0], DESIGN_D[-1]), "L": (DESIGN_L[0], DESIGN_L[-1]),
                  "lambda1": (DESIGN_LAMBDA1[0], DESIGN_LAMBDA1[-1])}
 METHOD_EXHAUSTIVE = "exhaustive batched coupled equilibria, then least-squares refinement, verified by sweep_chain"
-METHOD_BEAM = "beam search (reach lower bound), batched coupled equilibria, refinement, verified by sweep_chain"
+METHOD_BEAM = ("beam search with rigorous prefix bounds (branch and bound with prove), batched coupled equilibria, "
+               "refinement, verified by sweep_chain")
 
 
 @dataclass(frozen=True)
@@ -96,13 +102,14 @@ class ChainDesignResult:
     search: str  # "exhaustive" or "beam"
     evaluated: int  # chain equilibria solved in the discrete search
     space: int  # chains in the discrete space
-    bound: float | None  # beam: smallest lower bound of a pruned prefix (m); None when none was pruned
+    bound: float | None  # beam: no chain of the space has a smaller search error (m, RMS); None: none pruned
     pruned: int  # prefixes the beam pruned (0: the search was in effect exhaustive)
     dropped: tuple[str, ...]  # candidates dropped at verification, and why
     seconds: float
     method: str
     custom: bool = False
     flags: tuple[Flag, ...] = field(default=())
+    certificate: Certificate | None = None  # the branch and bound after the beam (``prove``)
 
     @property
     def converged(self) -> bool:
@@ -110,7 +117,7 @@ class ChainDesignResult:
 
     @property
     def gap(self) -> float | None:
-        """Beam search: best error found less the smallest pruned bound (≤ 0: nothing pruned can beat it)."""
+        """Beam search: the best search error found less the bound (0: no chain of the space beats it)."""
         if self.search == "beam" and self.pruned == 0 and self.designs:
             return 0.0
         if self.bound is None or not self.designs:
@@ -123,6 +130,10 @@ class ChainDesignResult:
             "space_chains": self.space, "pruned_prefixes": self.pruned,
             "bound_mm": None if self.bound is None else self.bound * 1e3,
             "gap_mm": None if self.gap is None else self.gap * 1e3,
+            "certificate": None if self.certificate is None else {
+                "proven": self.certificate.proven, "bound_mm": self.certificate.bound * 1e3,
+                "prefixes_bounded": self.certificate.nodes, "chains_solved": self.certificate.solved,
+                "stopped_at_block": self.certificate.stopped_at},
             "targets": [{"text": t.text, "position_mm": t.position * 1e3,
                          "voltage_kV": None if t.voltage is None else t.voltage / 1e3, "load_N": t.load,
                          "direction": t.direction} for t in self.targets],
@@ -182,7 +193,7 @@ class _Space:
 
 
 def _evaluate(table: blk.BlockParams, sp: _Space, index: np.ndarray, phi: np.ndarray,
-              batch_size: int) -> tuple[np.ndarray, np.ndarray]:
+              batch_size: int, pad: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(sum over targets of error², (N, T) chosen voltages) of chains; inf where no certified equilibrium."""
     total = np.zeros(len(index))
     volts = np.zeros((len(index), len(sp.targets)))
@@ -190,7 +201,7 @@ def _evaluate(table: blk.BlockParams, sp: _Space, index: np.ndarray, phi: np.nda
         grid = sp.grid if t.voltage is None else np.array([t.voltage])
         best = np.full(len(index), np.inf)
         for v in grid:
-            r = solve_design_chains(table, index, phi, float(v), t.load, batch_size=batch_size)
+            r = solve_design_chains(table, index, phi, float(v), t.load, batch_size=batch_size, pad=pad)
             e2 = _target_error2(np.asarray(r.tip), np.asarray(r.tip_axis), t, sp.dir_scale)
             e2 = np.where(np.asarray(r.ok), e2, np.inf)
             better = e2 < best
@@ -226,11 +237,44 @@ def _exhaustive(table: blk.BlockParams, sp: _Space, m: int, keep: int,
     return index[top], phi[top], volts[top], err2[top], len(index)
 
 
+def _expand(prefixes_i: np.ndarray, prefixes_p: np.ndarray, sp: _Space, j: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every prefix followed by every candidate (design, φ) of block j."""
+    cand = [(i, p) for i in range(len(sp.ids)) for p in sp.phis[j]]
+    P = len(prefixes_i)
+    ci = np.array([c[0] for c in cand])
+    cp = np.array([c[1] for c in cand])
+    idx = np.concatenate([np.repeat(prefixes_i, len(cand), 0), np.tile(ci, P)[:, None]], axis=1)
+    ph = np.concatenate([np.repeat(prefixes_p, len(cand), 0), np.tile(cp, P)[:, None]], axis=1)
+    return idx, ph
+
+
+class _Bounds:
+    """Rigorous lower bounds (``analyses.chain_bounds``) of the summed squared target errors of every
+    completion of prefixes, the angle samples of each voltage computed once."""
+
+    def __init__(self, table: blk.BlockParams, sp: _Space, m: int, batch_size: int):
+        self.table, self.sp, self.m, self.batch_size = table, sp, m, batch_size
+        self.grids: dict[float, Any] = {}
+
+    def __call__(self, idx: np.ndarray, ph: np.ndarray) -> np.ndarray:
+        lb2 = np.zeros(len(idx))
+        n_rest = self.m - idx.shape[1]
+        for t in self.sp.targets:
+            best = np.full(len(idx), np.inf)
+            for v in (self.sp.grid if t.voltage is None else np.array([t.voltage])):
+                if float(v) not in self.grids:
+                    self.grids[float(v)] = angle_grid(self.table, float(v))
+                lb = prefix_lower_bounds(self.table, self.grids[float(v)], idx, ph, t.load, t.position[None, :],
+                                         n_rest, batch_size=self.batch_size)
+                best = np.minimum(best, np.asarray(lb)[:, 0] ** 2)
+            lb2 += best
+        return lb2
+
+
 def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
           batch_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, float, int]:
-    """Beam search over prefixes, ranked by the reach lower bound; returns the kept chains and the
-    smallest bound of a pruned prefix."""
-    n = len(sp.ids)
+    """Beam search over prefixes, ranked by a lumped-weight estimate; returns the kept chains, the
+    chain equilibria solved, the smallest rigorous bound (RMS, m) of a pruned prefix and the number pruned."""
     volts_all = [sp.grid if t.voltage is None else np.array([t.voltage]) for t in sp.targets]
     # unloaded angles and centreline lengths of every candidate at every voltage any target uses
     vset = np.unique(np.concatenate(volts_all))
@@ -239,26 +283,25 @@ def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
     reach = max(reach, float(np.max(np.asarray(table.L + 2 * table.L_rigid))))
     mass = float(np.max(np.asarray(table.block_mass)))
     chord = float(np.median(np.asarray(table.L + 2 * table.L_rigid)))
+    bounds = _Bounds(table, sp, m, batch_size)
     prefixes_i = np.zeros((1, 0), dtype=np.int64)
     prefixes_p = np.zeros((1, 0))
     pruned = np.inf
     n_pruned = 0
     evaluated = 0
     for j in range(m):
-        cand = [(i, p) for i in range(n) for p in sp.phis[j]]
-        P = len(prefixes_i)
-        ci = np.array([c[0] for c in cand])
-        cp = np.array([c[1] for c in cand])
-        idx = np.concatenate([np.repeat(prefixes_i, len(cand), 0), np.tile(ci, P)[:, None]], axis=1)
-        ph = np.concatenate([np.repeat(prefixes_p, len(cand), 0), np.tile(cp, P)[:, None]], axis=1)
+        idx, ph = _expand(prefixes_i, prefixes_p, sp, j)
         if j == m - 1:
             err2, volts = _evaluate(table, sp, idx, ph, batch_size)
             evaluated += len(idx) * sum(len(v) for v in volts_all)
             top = _top(err2, keep)
             return idx[top], ph[top], volts[top], err2[top], evaluated, pruned, n_pruned
-        lb2 = np.zeros(len(idx))
+        # the ranking (not a bound): the prefix's equilibrium with the blocks to come lumped as a weight at
+        # its end, its distance to each target less their reach; ties ordered by how well the distance left
+        # matches the typical length of the blocks to come
+        est2 = np.zeros(len(idx))
         rest = (m - j - 1) * reach
-        lumped = (m - j - 1) * mass * blk.G  # the blocks still to come, as a weight at the prefix's end
+        lumped = (m - j - 1) * mass * blk.G
         typical = (m - j - 1) * chord
         hsum = np.zeros(len(idx))
         for t, vs in zip(sp.targets, volts_all, strict=True):
@@ -270,17 +313,59 @@ def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
                 dist = np.linalg.norm(np.asarray(r.tip) - t.position, axis=1)
                 d = np.maximum(0.0, dist - rest) ** 2
                 best = np.minimum(best, np.where(np.asarray(r.ok), d, np.inf))
-                # ties of the bound (every prefix within reach) are ordered by how well the distance left
-                # matches the typical length of the blocks to come: a heuristic, never part of the bound
                 h = np.minimum(h, np.where(np.asarray(r.ok), (dist - typical) ** 2, np.inf))
-            lb2 += best
+            est2 += best
             hsum += h
-        order = np.lexsort((hsum, lb2))
+        order = np.lexsort((hsum, est2))
         if len(order) > beam:
-            pruned = min(pruned, float(np.sqrt(lb2[order[beam]] / len(sp.targets))))
+            lb2 = bounds(idx[order[beam:]], ph[order[beam:]])
+            pruned = min(pruned, float(np.sqrt(np.min(lb2) / len(sp.targets))))
             n_pruned += len(order) - beam
             order = order[:beam]
         prefixes_i, prefixes_p = idx[order], ph[order]
+    raise AssertionError("unreachable")
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Branch and bound after the beam: every prefix whose rigorous bound exceeds the best error found is
+    pruned, the rest expanded, and the chains left at the last level solved."""
+
+    proven: bool  # every chain of the space is below the bound or was solved
+    bound: float  # m, RMS: no chain of the space has a smaller search error
+    nodes: int  # prefixes bounded
+    solved: int  # chain equilibria solved at the last level
+    stopped_at: int | None  # the level (blocks) at which more than max_nodes prefixes survived
+
+
+def _certify(table: blk.BlockParams, sp: _Space, m: int, best2: float, keep: int, max_nodes: int,
+             batch_size: int) -> tuple[Certificate, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Branch and bound with the incumbent ``best2`` (summed squared errors); returns the certificate and
+    the best chains it solved (which may beat the beam's)."""
+    bounds = _Bounds(table, sp, m, batch_size)
+    T = len(sp.targets)
+    prefixes_i = np.zeros((1, 0), dtype=np.int64)
+    prefixes_p = np.zeros((1, 0))
+    nodes = 0
+    empty = (np.zeros((0, m), dtype=np.int64), np.zeros((0, m)), np.zeros((0, T)), np.zeros(0))
+    for j in range(m):
+        idx, ph = _expand(prefixes_i, prefixes_p, sp, j)
+        if j == m - 1:
+            err2, volts = _evaluate(table, sp, idx, ph, batch_size, pad=True)
+            solved = len(idx) * sum(len(sp.grid) if t.voltage is None else 1 for t in sp.targets)
+            top = _top(err2, keep)
+            low = min(best2, float(np.min(err2))) if len(err2) else best2
+            return (Certificate(True, math.sqrt(low / T), nodes, solved, None),
+                    (idx[top], ph[top], volts[top], err2[top]))
+        lb2 = bounds(idx, ph)
+        nodes += len(idx)
+        alive = lb2 <= best2
+        if int(np.sum(alive)) > max_nodes:
+            low = min(best2, float(np.min(lb2[alive])))
+            return Certificate(False, math.sqrt(low / T), nodes, 0, j + 1), empty
+        prefixes_i, prefixes_p = idx[alive], ph[alive]
+        if len(prefixes_i) == 0:
+            return Certificate(True, math.sqrt(best2 / T), nodes, 0, None), empty
     raise AssertionError("unreachable")
 
 
@@ -421,6 +506,15 @@ def _verify(ids: tuple[int, ...], blocks: list[dict[str, float]], phi: np.ndarra
                        flags=tuple(seen.values())), ""
 
 
+def _merge(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...], keep: int) -> tuple[np.ndarray, ...]:
+    """The best ``keep`` of two sets of (index, φ, voltages, err²), each chain once."""
+    rows = [np.concatenate([x, y]) for x, y in zip(a, b, strict=True)]
+    key = np.concatenate([rows[0], rows[1], rows[2]], axis=1)
+    _, first = np.unique(key, axis=0, return_index=True)
+    sel = first[_top(rows[3][first], keep)]
+    return tuple(r[sel] for r in rows)
+
+
 # ---------------------------------------------------------------------------------------- search
 def design_chain(
     targets: list[TipTarget],
@@ -435,9 +529,13 @@ def design_chain(
     beam: int = 2000,
     batch_size: int = 1024,
     refine: bool = True,
+    prove: bool = False,
+    max_nodes: int = 200_000,
 ) -> ChainDesignResult:
     """The top-k chains of m blocks from ``ids`` (φ per block from ``phis``) for ``targets``; see the
-    module docstring. ``grid``: voltages (V) tried for targets without one."""
+    module docstring. ``grid``: voltages (V) tried for targets without one. ``prove``: after a beam
+    search with a gap, branch and bound with the beam's best as incumbent, up to ``max_nodes`` live
+    prefixes per level."""
     t0 = time.perf_counter()
     sp = _Space(ids=ids, phis=phis, targets=targets, grid=np.asarray(grid, dtype=float), dir_scale=dir_scale)
     table = design_table(ids)
@@ -446,12 +544,18 @@ def design_chain(
     keep = max(3 * top_k, top_k + 5)  # spares: some may be dropped at verification or refined apart
     bound: float | None
     n_pruned = 0
+    certificate: Certificate | None = None
     if space * per_chain <= max_chains:
         index, phi, volts, err2, _ = _exhaustive(table, sp, m, keep, batch_size)
         evaluated, search, bound = space * per_chain, "exhaustive", None
     else:
         index, phi, volts, err2, evaluated, pb, n_pruned = _beam(table, sp, m, keep, beam, batch_size)
         search, bound = "beam", (None if not np.isfinite(pb) else pb)
+        if prove and n_pruned and len(err2) and bound is not None and bound < math.sqrt(err2[0] / len(targets)):
+            certificate, found = _certify(table, sp, m, float(err2[0]), keep, max_nodes, batch_size)
+            evaluated += certificate.solved
+            bound = certificate.bound
+            index, phi, volts, err2 = _merge((index, phi, volts, err2), found, keep)
     designs: list[ChainDesign] = []
     dropped: list[str] = []
     T = len(targets)
@@ -488,7 +592,8 @@ def design_chain(
         for f in d.flags:
             flags.setdefault(f.name, f)
     return ChainDesignResult(targets=tuple(targets), designs=tuple(designs), search=search, evaluated=evaluated,
-                             space=space, bound=bound, pruned=n_pruned, dropped=tuple(dropped),
+                             space=space, bound=bound, pruned=n_pruned, certificate=certificate,
+                             dropped=tuple(dropped),
                              seconds=time.perf_counter() - t0,
                              method=method, custom=custom, flags=tuple(flags.values()))
 

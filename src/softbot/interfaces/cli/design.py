@@ -29,7 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     c = dsub.add_parser(
         "chain", help="the top-k chains of m table blocks that put the tip on target",
         description="Exhaustive batched search over the coupled chain equilibria where the space allows "
-        "(chains x targets x free voltages <= --max-chains), else a beam search with its lower bound stated; "
+        "(chains x targets x free voltages <= --max-chains), else a beam search with a rigorous lower bound "
+        "and the gap stated (--prove: closed by branch and bound); "
         "free voltages (and --custom D, L, lambda1) refined by gradient through the equilibrium; every "
         "candidate verified by the forward path-following solve (unstable ones dropped, and said so).")
     c.add_argument("--target", action="append", default=None, help=TARGET_HELP)
@@ -49,6 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--max-chains", type=int, default=2_000_000,
                    help="largest exhaustive search (chain equilibria); beyond it a beam search (default 2000000)")
     c.add_argument("--beam", type=int, default=2000, help="beam width of the beam search (default 2000)")
+    c.add_argument("--prove", action="store_true",
+                   help="after a beam search with a gap, branch and bound with its best as incumbent: prune every "
+                   "prefix whose rigorous bound is above it, solve every chain left (proves the optimum of the "
+                   "search, or states the bound reached)")
+    c.add_argument("--max-nodes", type=int, default=200_000,
+                   help="branch and bound stops when more prefixes than this survive a level (default 200000)")
     add_output_options(c)
     c.set_defaults(func=run_chain)
     g = dsub.add_parser(
@@ -106,6 +113,7 @@ def run_chain(args: argparse.Namespace) -> int:
     top = _positive(args.top, "--top", 1, 100)
     _positive(args.beam, "--beam")
     _positive(args.max_chains, "--max-chains")
+    _positive(args.max_nodes, "--max-nodes")
     ids = parse_id_set(args.ids_from)
     phis = parse_phi_choices(args.phi, m)
     grid = voltage_ramp(args.voltage or "0:2.8:0.1kV")
@@ -117,7 +125,7 @@ def run_chain(args: argparse.Namespace) -> int:
     from softbot.studies.design_chain import design_chain  # JAX: once the input is accepted
 
     r = design_chain(targets, m, ids, phis, grid, top_k=top, custom=args.custom, dir_scale=dir_scale,
-                     max_chains=args.max_chains, beam=args.beam)
+                     max_chains=args.max_chains, beam=args.beam, prove=args.prove, max_nodes=args.max_nodes)
     if args.plot:
         from softbot.interfaces.plots_design import plot_chain_designs
 
@@ -145,10 +153,16 @@ def _print_chain(r: Any) -> None:
         print(f"searched all {r.space} chains ({r.evaluated} coupled equilibria) in {r.seconds:.3g} s")
     else:
         gap = "none pruned: the search was exhaustive" if r.pruned == 0 else (
-            f"smallest bound of a pruned prefix {r.bound * 1e3:.4g} mm (unloaded block angles), gap "
-            f"{r.gap * 1e3:.4g} mm")
+            f"no chain of the space has a search error below {r.bound * 1e3:.4g} mm (rigorous bound), gap "
+            f"{r.gap * 1e3:.4g} mm" + (": the best found is the optimum of the search" if r.gap == 0 else ""))
         print(f"beam search over {r.space} chains ({r.evaluated} coupled equilibria, {r.pruned} prefixes pruned); "
               f"{gap}; {r.seconds:.3g} s")
+        c = r.certificate
+        if c is not None:
+            print(f"branch and bound: {c.nodes} prefixes bounded, {c.solved} chains solved; " + (
+                "proven" if c.proven else
+                f"stopped at block {c.stopped_at} (more than --max-nodes prefixes alive): the bound is the one it "
+                "reached"))
     print("errors are those of the verified forward solve (sweep_chain from 0 V)")
     for why in r.dropped:
         print(f"dropped {why}")
