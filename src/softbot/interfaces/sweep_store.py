@@ -40,8 +40,13 @@ class Chunk:
     bools: frozenset[str] = frozenset()  # outputs that are booleans (kept as 0/1)
 
 
-class SweepStore:
-    """The finished chunks of one sweep (see the module docstring)."""
+class KeptRun:
+    """What every resumable store of a run shares (``SweepStore`` here, ``interfaces.zarr_store.ZarrStore``):
+    a folder with ``manifest.json`` (the run's spec and its digest: a resumed run must be the same run),
+    the rules of ``open`` (a kept run is never overwritten without ``--resume``, a different run is
+    refused) and ``claim`` (an advisory lock on ``lock`` in the folder while a run lives). A kind of
+    store says where its folder is (``folder_for``), what its user is told to look at (``where``), what
+    starting afresh does (``_start``) and what a run that meets a live one does (``_busy``)."""
 
     def __init__(self, folder: Path, spec: dict[str, Any]):
         self.folder = Path(folder)
@@ -49,41 +54,70 @@ class SweepStore:
         self.digest = spec_digest(spec)
         self._lock: Any = None  # held while a run writes here (``claim``)
 
+    @staticmethod
+    def folder_for(output: str | Path) -> Path:
+        return Path(str(output) + ".parts")
+
+    @property
+    def where(self) -> Path:
+        """What the user's messages name: the folder (the output itself where the store is the output)."""
+        return self.folder
+
     @classmethod
-    def open(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore:
-        """The store for the sweep written to ``output``: new, or (``resume``) the one an earlier run of the
-        same sweep left. A store left by an interrupted run is never overwritten without ``--resume``."""
-        folder = Path(str(output) + ".parts")
+    def _check(cls, output: str | Path) -> None:
+        """Refuse an ``output`` this kind of store cannot be kept at (before anything is written)."""
+
+    def _start(self) -> None:
+        """Make a fresh store (the folder exists; no manifest yet)."""
+
+    @classmethod
+    def _busy(cls, output: str | Path) -> None:
+        """A live run holds the store of ``output``; this run (not resuming) goes on without one."""
+        import sys
+
+        sys.stderr.write(f"softbot: another run is writing {str(output)!r} now; this one keeps nothing as it "
+                         "goes (its output is still written whole)\n")
+
+    @classmethod
+    def open(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> Any:
+        """The store for the run written to ``output``: new, or (``resume``) the one an earlier run of the
+        same run left. A store left by an interrupted run is never overwritten without ``--resume``."""
+        cls._check(output)
+        folder = cls.folder_for(output)
         store = cls(folder, spec)
+        where = str(store.where)
         manifest = folder / "manifest.json"
         if folder.exists() and manifest.exists():
             old = json.loads(manifest.read_text())
             if not resume:
-                raise InputError("--out", f"{str(folder)!r} holds an interrupted run of a sweep: add --resume to "
+                raise InputError("--out", f"{where!r} holds an interrupted run of a sweep: add --resume to "
                                           "continue it, or remove the folder to start again")
             if old.get("digest") != store.digest:
-                raise InputError("--resume", f"{str(folder)!r} holds a different sweep (other robot, axes or outputs"
+                raise InputError("--resume", f"{where!r} holds a different sweep (other robot, axes or outputs"
                                              "): remove it, or run the sweep it was started with")
             return store
         if resume and not folder.exists():
-            raise InputError("--resume", f"no interrupted run to resume: {str(folder)!r} does not exist")
+            raise InputError("--resume", f"no interrupted run to resume: {where!r} does not exist")
         try:
             folder.mkdir(parents=True, exist_ok=True)
+            store._start()
             atomic_write_text(manifest, json.dumps({"digest": store.digest, "spec": spec}, default=str, indent=1))
         except OSError as exc:
-            raise InputError("--out", f"cannot write to {str(folder)!r}: {exc.strerror or exc}") from None
+            raise InputError("--out", f"cannot write to {where!r}: {exc.strerror or exc}") from None
         return store
 
     @classmethod
-    def claim(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore | None:
+    def claim(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> Any:
         """``open`` for a run that may meet another live run to the same ``output``: the store is held
-        (an advisory lock on ``OUT.parts/lock``, let go by the system however the process ends) while the
-        run lives. If a live run holds it, this run keeps nothing (None) and its output is still written
-        whole (``atomic_write``: the last to finish wins); a store no live run holds is an interrupted
+        (an advisory lock on ``lock`` in the store's folder, let go by the system however the process
+        ends) while the run lives. If a live run holds it, ``_busy`` decides (``SweepStore``: this run
+        keeps nothing (None) and its output is still written whole, ``atomic_write``: the last to finish
+        wins); resuming a store a live run holds is refused. A store no live run holds is an interrupted
         run's, refused without ``--resume`` as ``open`` refuses it."""
         import fcntl
 
-        folder = Path(str(output) + ".parts")
+        cls._check(output)
+        folder = cls.folder_for(output)
         if resume and not (folder / "manifest.json").exists():
             return cls.open(output, spec, resume)  # nothing to resume: open says so
         try:
@@ -96,14 +130,36 @@ class SweepStore:
         except BlockingIOError:
             lock.close()
             if resume:
-                raise InputError("--resume", f"{str(folder)!r} is in use by a run that is still going") from None
-            import sys
-
-            sys.stderr.write(f"softbot: another run is writing {str(output)!r} now; this one keeps nothing as it "
-                             "goes (its output is still written whole)\n")
+                where = str(cls(folder, spec).where)
+                raise InputError("--resume", f"{where!r} is in use by a run that is still going") from None
+            cls._busy(output)
             return None
-        store = cls.open(output, spec, resume)
+        try:
+            store = cls.open(output, spec, resume)
+        except BaseException:
+            lock.close()
+            raise
         store._lock = lock
+        return store
+
+    def release(self) -> None:
+        """Let go of the claim (the process's end does the same)."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+
+class SweepStore(KeptRun):
+    """The finished chunks of one sweep (see the module docstring)."""
+
+    @classmethod
+    def open(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore:
+        store: SweepStore = super().open(output, spec, resume)
+        return store
+
+    @classmethod
+    def claim(cls, output: str | Path, spec: dict[str, Any], resume: bool) -> SweepStore | None:
+        store: SweepStore | None = super().claim(output, spec, resume)
         return store
 
     def _files(self) -> list[Path]:
@@ -132,44 +188,13 @@ class SweepStore:
         """Every kept point as the sweep recorded it: (outputs, "") or (None, why it failed)."""
         out: dict[int, tuple[dict[str, Any] | None, str]] = {}
         for c in self.chunks():
-            for j, k in enumerate(c.points):
-                if c.failed[j]:
-                    out[int(k)] = (None, str(c.reasons[j]))
-                    continue
-                rec: dict[str, Any] = {}
-                for name, arr in c.outputs.items():
-                    v = arr[j]
-                    if np.ndim(v) == 0:
-                        if np.isnan(v):  # this point had no such output (a sweep's scalars are finite)
-                            continue
-                        rec[name] = bool(v > 0.5) if name in c.bools else float(v)
-                    else:
-                        rec[name] = np.asarray(v)
-                out[int(k)] = (rec, "")
+            out.update(chunk_records(c))
         return out
 
     def keep(self, records: dict[int, tuple[dict[str, Any] | None, str]]) -> None:
         """Keep one finished chunk of the sweep's records (whole or not at all)."""
-        if not records:
-            return
-        ks = sorted(records)
-        names: list[str] = []
-        shapes: dict[str, tuple[int, ...]] = {}
-        bools: set[str] = set()
-        for k in ks:
-            rec = records[k][0] or {}
-            for name, v in rec.items():
-                if name not in names:
-                    names.append(name)
-                    shapes[name] = np.shape(v)
-                if isinstance(v, bool | np.bool_):
-                    bools.add(name)
-        outputs = {name: np.full((len(ks), *shapes[name]), np.nan) for name in names}
-        for j, k in enumerate(ks):
-            for name, v in (records[k][0] or {}).items():
-                outputs[name][j] = np.asarray(v, dtype=float)
-        self.write(Chunk(np.asarray(ks), outputs, np.array([records[k][0] is None for k in ks]),
-                         np.array([records[k][1] for k in ks], dtype=object), frozenset(bools)))
+        if records:
+            self.write(records_chunk(records))
 
     def write(self, chunk: Chunk) -> None:
         """Keep one finished chunk (atomically: whole or not at all)."""
@@ -218,6 +243,49 @@ class SweepStore:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
+def chunk_records(c: Chunk) -> dict[int, tuple[dict[str, Any] | None, str]]:
+    """A chunk's points as the sweep recorded them (``PointStore.done``): (outputs, "") or (None, why it
+    failed); a scalar output that is NaN is one this point did not have (a sweep's scalars are finite)."""
+    out: dict[int, tuple[dict[str, Any] | None, str]] = {}
+    for j, k in enumerate(c.points):
+        if c.failed[j]:
+            out[int(k)] = (None, str(c.reasons[j]))
+            continue
+        rec: dict[str, Any] = {}
+        for name, arr in c.outputs.items():
+            v = arr[j]
+            if np.ndim(v) == 0:
+                if np.isnan(v):
+                    continue
+                rec[name] = bool(v > 0.5) if name in c.bools else float(v)
+            else:
+                rec[name] = np.asarray(v)
+        out[int(k)] = (rec, "")
+    return out
+
+
+def records_chunk(records: dict[int, tuple[dict[str, Any] | None, str]]) -> Chunk:
+    """The sweep's records of some points as one ``Chunk`` (points sorted, outputs in the order first
+    met, NaN where a point has no such output or failed; booleans as 0/1)."""
+    ks = sorted(records)
+    names: list[str] = []
+    shapes: dict[str, tuple[int, ...]] = {}
+    bools: set[str] = set()
+    for k in ks:
+        for name, v in (records[k][0] or {}).items():
+            if name not in names:
+                names.append(name)
+                shapes[name] = np.shape(v)
+            if isinstance(v, bool | np.bool_):
+                bools.add(name)
+    outputs = {name: np.full((len(ks), *shapes[name]), np.nan) for name in names}
+    for j, k in enumerate(ks):
+        for name, v in (records[k][0] or {}).items():
+            outputs[name][j] = np.asarray(v, dtype=float)
+    return Chunk(np.asarray(ks, dtype=np.int64), outputs, np.array([records[k][0] is None for k in ks], dtype=bool),
+                 np.array([records[k][1] for k in ks], dtype=object), frozenset(bools))
+
+
 def resuming(command: str, kept: int, total: int, what: str) -> None:
     """``--resume``'s one line on stderr: how much an earlier run kept and how much is left to compute."""
     import sys
@@ -225,11 +293,11 @@ def resuming(command: str, kept: int, total: int, what: str) -> None:
     sys.stderr.write(f"softbot {command}: resuming: {kept} of {total} {what} kept, {total - kept} to compute\n")
 
 
-def interrupted(command: str, kept: int, what: str, store: SweepStore | None) -> int:
+def interrupted(command: str, kept: int, what: str, store: KeptRun | None) -> int:
     """Ctrl-C's one line on stderr (how much ``store`` keeps and how to go on), and the exit status."""
     import sys
 
-    where = f" in {store.folder}; run the same command with --resume to continue" if store is not None else \
+    where = f" in {store.where}; run the same command with --resume to continue" if store is not None else \
         f" (give --out to keep finished {what})"
     sys.stderr.write(f"softbot {command}: interrupted: {kept} {what} kept{where}\n")
     return 130

@@ -1,5 +1,5 @@
 """Every labelled file softbot writes from a result: one CSV writer (unit-labelled headers), one
-NetCDF writer, the sweep plot and the report's payload/speed files. All go through
+NetCDF writer (and its Zarr twin for ``sweep --out F.zarr``), the sweep plot and the report's payload/speed files. All go through
 ``interfaces/files.py``, so no half-written file is ever left behind. Studies return results; this
 module is the only one that turns them into files.
 """
@@ -47,6 +47,47 @@ def write_netcdf(result: Any, path: str | os.PathLike[str]) -> None:
     """Any result's ``to_dataset()`` as NetCDF (scipy engine: no HDF5 needed)."""
     data = result.to_dataset().to_netcdf(engine="scipy")
     atomic_write(path, lambda f: f.write(bytes(data)))
+
+
+def zarr_dataset(result: Any) -> Any:
+    """A result's ``to_dataset()`` as a Zarr store keeps it: the same variables, coordinates and
+    attributes, strings as variable-length strings (NumPy's fixed-width ones have no Zarr v3 data type
+    in the spec; xarray reads them back as ``StringDType``, equal in value)."""
+    ds = result.to_dataset()
+    coords = {k: ds[k].astype(object) for k in ds.coords if ds[k].dtype.kind in "US"}
+    data = {k: ds[k].astype(object) for k in ds.data_vars if ds[k].dtype.kind in "US"}
+    return ds.assign_coords(coords).assign(data)
+
+
+def grid_chunks(shape: Sequence[int], points: int) -> tuple[int, ...]:
+    """Zarr chunks of about ``points`` grid points: whole trailing axes, then part of the next one (rows
+    of the grid), 1 along the axes before."""
+    out = [1] * len(shape)
+    size = 1
+    for i in range(len(shape) - 1, -1, -1):
+        if size * shape[i] <= points:
+            out[i] = shape[i]
+            size *= shape[i]
+        else:
+            out[i] = max(1, points // size)
+            break
+    return tuple(out)
+
+
+def write_zarr(result: Any, path: str | os.PathLike[str], points: int = 4096) -> None:
+    """Any result's ``to_dataset()`` into the root group of the Zarr store ``path`` (made if missing,
+    variables there replaced), chunked by about ``points`` grid points (``grid_chunks``; a curve's own
+    axis whole). Not atomic: ``interfaces.zarr_store`` writes it only when the store's markers say every
+    point is in, and keeps them until it is written, so a killed write is redone."""
+    import warnings
+
+    ds = zarr_dataset(result)
+    dims = [a.name for a in result.axes]
+    rows = dict(zip(dims, grid_chunks([ds.sizes[d] for d in dims], points), strict=True))
+    enc = {k: {"chunks": tuple(rows.get(d, ds.sizes[d]) for d in ds[k].dims)} for k in ds.data_vars}
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*Zarr format 3 specification.*")
+        ds.to_zarr(str(path), mode="a", encoding=enc, consolidated=False)
 
 
 def write_result_json(result: Any, path: str | os.PathLike[str]) -> None:

@@ -1,9 +1,10 @@
-"""``softbot sweep ROBOT.toml --over NAME=RANGE [...] [--set ...] [--out FILE.nc|.csv] [--plot P.png]``."""
+"""``softbot sweep ROBOT.toml --over NAME=RANGE [...] [--set ...] [--out FILE.nc|.csv|.zarr] [--plot P.png]``."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.common import (
@@ -20,6 +21,10 @@ from softbot.interfaces.cli.common import (
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.kinds import check_kind
 
+if TYPE_CHECKING:
+    from softbot.interfaces.sweep_store import SweepStore
+    from softbot.interfaces.zarr_store import ZarrStore
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sweep", help="N-D parameter sweep over any numeric field of a robot file")
@@ -35,13 +40,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--peak-of", default="speed_mm_s",
                    help="the output whose peak --peak-over finds (default speed_mm_s)")
-    p.add_argument("--out", metavar="FILE.nc|FILE.csv", help="write the labelled result (CSV: one axis only)")
+    p.add_argument("--out", metavar="FILE.nc|FILE.csv|FILE.zarr",
+                   help="write the labelled result (CSV: one axis only; Zarr: a chunked store that fills as "
+                        "the points finish and is itself the resumable store)")
     p.add_argument("--output", help="which output to plot (default: the first two)")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted sweep to the same --out: finished points (kept in FILE.parts/ "
-                        "as they are computed) are not computed again")
+                        "as they are computed, or in FILE.zarr itself) are not computed again")
     p.add_argument("--chunk", type=int, default=256, metavar="N",
-                   help="points computed and kept together (default 256): an interruption loses at most one chunk")
+                   help="points computed and kept together (default 256): an interruption loses at most one chunk "
+                        "(a resumed .zarr keeps the chunk it was started with)")
     add_cluster_options(p)
     add_device_option(p)
     add_set_option(p)
@@ -53,8 +61,9 @@ def run(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
     if not args.over:
         raise InputError("--over", "give at least one axis, e.g. --over leg_length=40:70:10mm")
-    if args.out is not None and not args.out.lower().endswith((".nc", ".csv")):
-        raise InputError("--out", f"{args.out!r} must end in .nc (NetCDF) or .csv (one axis)")
+    if args.out is not None and not args.out.lower().rstrip("/").endswith((".nc", ".csv", ".zarr")):
+        raise InputError("--out", f"{args.out!r} must end in .nc (NetCDF), .csv (one axis) or .zarr (Zarr store)")
+    zarr_out = args.out is not None and args.out.lower().rstrip("/").endswith(".zarr")
     if args.out is not None and args.out.lower().endswith(".csv") and len(args.over) != 1:
         raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
     if args.resume and args.out is None:
@@ -69,12 +78,20 @@ def run(args: argparse.Namespace) -> int:
 
     axes = [sw.parse_axis(doc, item) for item in args.over]
     peak = sw.parse_axis(doc, args.peak_over) if args.peak_over else None
-    store = None
+    store: SweepStore | ZarrStore | None = None
+    chunk = args.chunk
     if args.out is not None:
         from softbot.interfaces.sweep_store import SweepStore, resuming
 
         spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
-        store = SweepStore.claim(args.out, spec, resume=args.resume)
+        if zarr_out:  # the output is the store (imports zarr)
+            from softbot.interfaces.zarr_store import ZarrStore
+
+            zs = ZarrStore.claim(args.out, spec, resume=args.resume)
+            zs.prepare(axes, args.chunk)
+            store, chunk = zs, zs.chunk
+        else:
+            store = SweepStore.claim(args.out, spec, resume=args.resume)
         if args.resume and store is not None:
             import math
 
@@ -82,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         with cluster(args.workers, args.scheduler) as executor:
             result = sw.run_sweep(doc, axes, progress=progress_bar(), peak=peak, peak_of=args.peak_of,
-                                  store=store, chunk=args.chunk, executor=executor)
+                                  store=store, chunk=chunk, executor=executor)
     except KeyboardInterrupt:
         from softbot.interfaces.sweep_store import interrupted
 
@@ -92,11 +109,13 @@ def run(args: argparse.Namespace) -> int:
     from softbot.interfaces import writers
 
     if args.out:
-        if args.out.lower().endswith(".csv"):
+        if zarr_out:
+            zs.finish(result)  # the grid into the store, the running parts out
+        elif args.out.lower().endswith(".csv"):
             writers.write_sweep_csv(result, args.out)
         else:
             writers.write_netcdf(result, args.out)
-        if store is not None:
+        if isinstance(store, SweepStore):
             store.remove()  # the output holds every point now
     if args.plot:
         writers.plot_sweep(result, args.plot, args.output)
