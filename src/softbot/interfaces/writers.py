@@ -54,8 +54,8 @@ def zarr_dataset(result: Any) -> Any:
     attributes, strings as variable-length strings (NumPy's fixed-width ones have no Zarr v3 data type
     in the spec; xarray reads them back as ``StringDType``, equal in value)."""
     ds = result.to_dataset()
-    coords = {k: ds[k].astype(object) for k in ds.coords if ds[k].dtype.kind in "US"}
-    data = {k: ds[k].astype(object) for k in ds.data_vars if ds[k].dtype.kind in "US"}
+    coords = {k: ds[k].variable.astype(object) for k in ds.coords if ds[k].dtype.kind in "US"}
+    data = {k: ds[k].variable.astype(object) for k in ds.data_vars if ds[k].dtype.kind in "US"}
     return ds.assign_coords(coords).assign(data)
 
 

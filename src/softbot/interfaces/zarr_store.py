@@ -296,6 +296,9 @@ class ZarrStore(KeptRun):
         from softbot.interfaces import writers
 
         try:
+            for p in self.path.iterdir():  # what a killed finish wrote goes: the grid is written afresh
+                if p.is_dir() and p.name not in (MARKS, POINTS):
+                    shutil.rmtree(p)
             writers.write_zarr(result, self.path, max(self.chunk, 1))
             (self.folder / "manifest.json").unlink()  # from here on the store is a finished output
             shutil.rmtree(self.path / POINTS, ignore_errors=True)
