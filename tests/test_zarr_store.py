@@ -208,11 +208,15 @@ def _cmd(out: Path, *extra: str) -> list[str]:
 N = 27
 
 
-def test_a_killed_zarr_sweep_resumes_to_the_uninterrupted_store(tmp_path: Path) -> None:
+def test_a_killed_zarr_sweep_resumes_to_the_uninterrupted_store(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from softbot.interfaces.cli.main import main
+
     ref = tmp_path / "ref.zarr"
-    first = subprocess.run(_cmd(ref), capture_output=True, text=True, env=ENV, timeout=600)
-    assert first.returncode == 0, first.stderr
-    subprocess.run(_cmd(tmp_path / "ref.nc"), check=True, capture_output=True, env=ENV, timeout=600)
+    assert main(_cmd(ref)[3:]) == 0  # the uninterrupted runs, in this process
+    first = capsys.readouterr().out
+    assert main(_cmd(tmp_path / "ref.nc")[3:]) == 0
+    assert capsys.readouterr().out == first
 
     out = tmp_path / "out.zarr"
     marks = out / MARKS
@@ -230,13 +234,13 @@ def test_a_killed_zarr_sweep_resumes_to_the_uninterrupted_store(tmp_path: Path) 
     kept = sum(len(json.loads(p.read_text())) for p in marks.glob("chunk-*.json"))
     assert 3 <= kept < N and (out / POINTS).exists() and not (out / "f1_hz").exists(), "no grid yet"
 
-    again = subprocess.run(_cmd(out), capture_output=True, text=True, env=ENV, timeout=600)
-    assert again.returncode == 2 and "--resume" in again.stderr, "a kept run is never overwritten silently"
+    assert main(_cmd(out)[3:]) == 2, "a kept run is never overwritten silently"
+    assert "--resume" in capsys.readouterr().err
 
     done = subprocess.run(_cmd(out, "--resume"), capture_output=True, text=True, env=ENV, timeout=600)
     assert done.returncode == 0, done.stderr
     assert f"resuming: {kept} of {N} points kept, {N - kept} to compute" in done.stderr
-    assert done.stdout == first.stdout
+    assert done.stdout == first
     with xr.open_zarr(ref) as a, xr.open_zarr(out) as b:
         xr.testing.assert_identical(a.load(), b.load())
     _same_as_nc(out, tmp_path / "ref.nc")

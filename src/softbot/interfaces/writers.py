@@ -1,7 +1,8 @@
 """Every labelled file softbot writes from a result: one CSV writer (unit-labelled headers), one
-NetCDF writer (and its Zarr twin for ``sweep --out F.zarr``), the sweep plot and the report's payload/speed files. All go through
-``interfaces/files.py``, so no half-written file is ever left behind. Studies return results; this
-module is the only one that turns them into files.
+NetCDF writer (and its Zarr twin for ``sweep --out F.zarr``), the sweep plot and the report's
+payload/speed files. All go through ``interfaces/files.py``, so no half-written file is ever left
+behind (a Zarr store is many files: ``interfaces/zarr_store.py`` says how it is kept whole). Studies
+return results; this module is the only one that turns them into files.
 """
 
 from __future__ import annotations
