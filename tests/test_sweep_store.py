@@ -72,3 +72,19 @@ def test_records_round_trip_as_the_sweep_wrote_them(tmp_path):
     assert back[1] == (None, "InputError: too wide")
     assert back[0][0]["f_hz"] == 1.25 and back[0][0]["ok"] is True and back[2][0]["ok"] is False
     np.testing.assert_array_equal(back[0][0]["curve"], [1.0, np.nan, 3.0])
+
+
+def test_a_refused_claim_lets_go_of_the_store(tmp_path):
+    """A claim that takes the lock and is then refused (a kept run without --resume, a different sweep)
+    holds nothing after: the run that does resume it may claim it at once, in the same process."""
+    out = tmp_path / "o.nc"
+    first = SweepStore.claim(out, {"a": 1}, resume=False)
+    assert first is not None and first.where == first.folder
+    first.release()
+    with pytest.raises(InputError, match="--resume to continue") as refused:
+        SweepStore.claim(out, {"a": 1}, resume=False)
+    with pytest.raises(InputError, match="different sweep") as other:
+        SweepStore.claim(out, {"a": 2}, resume=True)
+    again = SweepStore.claim(out, {"a": 1}, resume=True)  # the refused claims' tracebacks are still alive
+    assert again is not None and refused and other
+    again.release()

@@ -9,6 +9,12 @@ process (Ctrl-C, SIGKILL, a full disk). ``--resume`` reads the finished chunks, 
 points no chunk holds, and the final file is assembled from the chunks in point order: it equals an
 uninterrupted run's, with no point computed twice. A chunk of points that failed to compute (the
 model raised) is a finished chunk too: its reasons are kept, as in an uninterrupted run.
+
+``KeptRun`` is what every resumable store shares: the manifest and its spec digest (a different run is
+refused, a kept run is never overwritten without ``--resume``), the flock claim of a live run, and
+(module functions) the sweep's records to and from a ``Chunk``, and the ``resuming``/``interrupted``
+lines. ``SweepStore`` is one (``table``, ``calibrate`` and ``fit`` keep their runs in it too);
+``interfaces.zarr_store.ZarrStore`` (``sweep --out F.zarr``: the output is the store) is the other.
 """
 
 from __future__ import annotations
