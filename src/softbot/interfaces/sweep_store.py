@@ -124,19 +124,19 @@ class KeptRun:
 
         cls._check(output)
         folder = cls.folder_for(output)
+        where = str(cls(folder, spec).where)
         if resume and not (folder / "manifest.json").exists():
             return cls.open(output, spec, resume)  # nothing to resume: open says so
         try:
             folder.mkdir(parents=True, exist_ok=True)
             lock = open(folder / "lock", "a")  # noqa: SIM115 (held for the run's life, closed at exit)
         except OSError as exc:
-            raise InputError("--out", f"cannot write to {str(folder)!r}: {exc.strerror or exc}") from None
+            raise InputError("--out", f"cannot write to {where!r}: {exc.strerror or exc}") from None
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             lock.close()
             if resume:
-                where = str(cls(folder, spec).where)
                 raise InputError("--resume", f"{where!r} is in use by a run that is still going") from None
             cls._busy(output)
             return None

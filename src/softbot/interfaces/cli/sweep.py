@@ -152,8 +152,8 @@ def progress_bar(desc: str = "sweep"):  # type: ignore[no-untyped-def]
     bar: dict[str, tqdm] = {}
 
     def update(done: int, total: int) -> None:
-        if "b" not in bar:
-            bar["b"] = tqdm(total=total, desc=desc, unit="pt", file=sys.stderr, leave=False)
+        if "b" not in bar:  # a resumed run starts where the kept points end
+            bar["b"] = tqdm(total=total, initial=done - 1, desc=desc, unit="pt", file=sys.stderr, leave=False)
         bar["b"].update(1)
         if done == total:
             bar["b"].close()
