@@ -61,6 +61,7 @@ from softbot.interfaces.sweep_store import Chunk, KeptRun, chunk_records, record
 
 MARKS = ".sweep"  # markers, manifest and lock, inside the store
 POINTS = "points"  # the flat group of the running sweep
+_FIXED = ("failed", "reason", "finished")  # the points group's variables besides the outputs
 _GROUP = json.dumps({"zarr_format": 3, "node_type": "group", "attributes": {}})
 
 
@@ -150,7 +151,9 @@ class ZarrStore(KeptRun):
             import xarray as xr
 
             with xr.open_zarr(self.path, group=POINTS, consolidated=False, chunks=None) as ds:
-                self._names = [k for k in json.loads(ds.attrs["outputs"]) if k in ds]
+                listed = [k for k in json.loads(ds.attrs.get("outputs", "[]")) if k in ds]
+                # an output made by a run killed before it listed it is kept too (never made twice)
+                self._names = listed + [k for k in ds.data_vars if k not in listed and k not in _FIXED]
                 self._shapes = {k: tuple(ds[k].shape[1:]) for k in self._names}
                 self._bools = {k for k in self._names if ds[k].attrs.get("kind") == "bool"}
             return
