@@ -136,6 +136,27 @@ def test_a_torn_chunk_is_computed_again(tmp_path: Path) -> None:
     _same_as_nc(out, tmp_path / "ref.nc")
 
 
+def test_a_finish_killed_after_the_grid_is_redone(tmp_path: Path) -> None:
+    """Killed after the grid was written into the root group but before the running parts went: the
+    store is still a kept run; resuming computes nothing and writes the grid afresh."""
+    doc, axes = _synthetic()
+    ref = sw.run_sweep(doc, axes, outputs=Synthetic(), inner=INNER)
+    writers.write_netcdf(ref, tmp_path / "ref.nc")
+    out, spec = tmp_path / "f.zarr", {"test": "finish"}
+    store = ZarrStore.open(out, spec, resume=False)
+    store.prepare(axes, 4)
+    got = sw.run_sweep(doc, axes, outputs=Synthetic(), inner=INNER, store=store, chunk=4)
+    writers.write_zarr(got, out, 1)  # the grid in (in other chunks than finish writes), then the kill
+    with pytest.raises(InputError, match="--resume"):
+        ZarrStore.open(out, spec, resume=False)
+    again = ZarrStore.open(out, spec, resume=True)
+    again.prepare(axes, 4)
+    ev = Synthetic()
+    again.finish(sw.run_sweep(doc, axes, outputs=ev, inner=INNER, store=again, chunk=4))
+    assert ev.seen == []
+    _same_as_nc(out, tmp_path / "ref.nc")
+
+
 def test_parts_across_chunks_keep_every_point(tmp_path: Path) -> None:
     """Records that are not one whole chunk (another chunk size than the store's): a marked chunk is
     unmarked, rewritten whole with its old and new points, and marked again."""
