@@ -27,9 +27,9 @@ from __future__ import annotations
 import itertools
 import math
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
@@ -369,12 +369,22 @@ def evaluate_chunk(doc: dict[str, Any], axes: list[Axis], ev: Any, flats: list[i
 
 
 ChunkFn = Callable[..., dict[int, tuple[dict[str, Any] | None, str]]]
+R = TypeVar("R")
 
 
-class Executor(Protocol):
+class ChunkExecutor(Protocol):
+    """Where a study's chunks are computed: ``map_chunks`` calls ``fn(*args, part)`` for every part
+    and yields each result as it finishes (in any order). ``fn`` is a module-level function (an
+    executor that runs elsewhere sends it by reference), ``args`` are the same for every part."""
+
+    def map_chunks(self, fn: Callable[..., R], args: tuple[Any, ...], parts: Sequence[Any]) -> Iterator[R]: ...
+
+
+class Executor(ChunkExecutor, Protocol):
     """Where a sweep's chunks are computed: ``map`` calls ``fn(doc, axes, ev, part, on_point)`` for
     every part and yields each part's records as it finishes (in any order). ``on_point`` is for an
-    in-process executor's per-point progress; one that runs elsewhere passes None."""
+    in-process executor's per-point progress; one that runs elsewhere passes None. (``map_chunks``
+    is the same for any other study's chunks: the look-up table's.)"""
 
     def map(self, fn: ChunkFn, doc: dict[str, Any], axes: list[Axis], ev: Any, parts: list[list[int]],
             on_point: Callable[[int], None] | None) -> Iterator[dict[int, tuple[dict[str, Any] | None, str]]]: ...
@@ -387,6 +397,10 @@ class InProcess:
             on_point: Callable[[int], None] | None) -> Iterator[dict[int, tuple[dict[str, Any] | None, str]]]:
         for part in parts:
             yield fn(doc, axes, ev, part, on_point)
+
+    def map_chunks(self, fn: Callable[..., R], args: tuple[Any, ...], parts: Sequence[Any]) -> Iterator[R]:
+        for part in parts:
+            yield fn(*args, part)
 
 
 def run_sweep(

@@ -30,7 +30,17 @@ from softbot.errors import InputError
 from softbot.models import single_block as sb
 from softbot.models.designs import all_designs, design
 from softbot.results import Flag, dataset_attrs, header
-from softbot.studies.sweep import Axis, Grid, PointStore, SweepResult, run_sweep, si_axis, si_values
+from softbot.studies.sweep import (
+    Axis,
+    ChunkExecutor,
+    Grid,
+    InProcess,
+    PointStore,
+    SweepResult,
+    run_sweep,
+    si_axis,
+    si_values,
+)
 
 
 @dataclass(frozen=True)
@@ -243,23 +253,41 @@ def table_from_records(records: dict[int, tuple[dict[str, Any] | None, str]], id
                  n_fallback=int(sum(float(r["n_fallback"]) for r in recs)), method=BlockTable().method)
 
 
+def table_chunk(voltages: np.ndarray, loads: np.ndarray, overrides: dict[str, float] | None, ids: np.ndarray,
+                part: tuple[int, int]) -> dict[int, tuple[dict[str, Any] | None, str]]:
+    """The records of designs ``ids[start:stop]`` (``part = (start, stop)``), by their positions in
+    ``ids``: what one executor task computes (module level, so a Dask worker can run it)."""
+    start, stop = part
+    return table_records(lookup_table(voltages, loads, overrides, ids[start:stop]), start)
+
+
 def chunked_table(voltages: np.ndarray, loads: np.ndarray, overrides: dict[str, float] | None = None,
                   ids: Any = None, store: PointStore | None = None, chunk: int = TABLE_CHUNK,
-                  progress: Callable[[int, int], None] | None = None) -> Table:
-    """The table solved ``chunk`` designs at a time, each finished chunk kept in ``store`` as it is
-    solved; the chunks a store already holds (an interrupted run's, ``--resume``) are not solved again.
-    The chunks are the same whether a run was interrupted or not, so the table is too."""
+                  progress: Callable[[int, int], None] | None = None,
+                  executor: ChunkExecutor | None = None) -> Table:
+    """The table solved ``chunk`` designs at a time, each finished chunk kept in ``store`` as it
+    arrives; the chunks a store already holds (an interrupted run's, ``--resume``) are not solved again.
+    ``executor`` computes the chunks (default ``InProcess``, one after the other; a Dask cluster's,
+    ``softbot.interfaces.dask_sweep``, in any order). The chunks are the same whether a run was
+    interrupted or not and whichever computes them, so the table is too. ``progress(done, n)`` counts
+    the designs done (kept ones included) as each chunk arrives."""
     ids_ = np.array([d[0] for d in all_designs()] if ids is None else [int(i) for i in ids])
     records = store.done() if store is not None else {}
     n = len(ids_)
-    for start in range(0, n, chunk):
-        stop = min(n, start + chunk)
-        if all(k in records for k in range(start, stop)):  # a chunk is kept whole or not at all
-            continue
-        part = table_records(lookup_table(voltages, loads, overrides, ids_[start:stop]), start)
-        if store is not None:
-            store.keep(part)
-        records.update(part)
-        if progress is not None:
-            progress(stop, n)
+    parts = [(start, min(n, start + chunk)) for start in range(0, n, chunk)
+             if not all(k in records for k in range(start, min(n, start + chunk)))]  # kept whole or not at all
+    done = n - sum(stop - start for start, stop in parts)
+    results = (executor or InProcess()).map_chunks(table_chunk, (voltages, loads, overrides, ids_), parts)
+    try:
+        for part in results:
+            if store is not None:
+                store.keep(part)  # as it arrives: an interruption loses only the chunks in flight
+            records.update(part)
+            done += len(part)
+            if progress is not None:
+                progress(done, n)
+    finally:
+        close = getattr(results, "close", None)
+        if close is not None:
+            close()  # an executor's tasks still running are cancelled now, not when the frame is freed
     return table_from_records(records, ids_, voltages, loads)

@@ -8,6 +8,7 @@ from softbot.errors import InputError
 from softbot.interfaces.cli.blockopts import overrides, parse_loads, parse_voltages
 from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
+    add_cluster_options,
     add_device_option,
     add_output_options,
     add_set_option,
@@ -29,6 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "as they are solved) are not solved again")
     p.add_argument("--chunk", type=int, default=12, metavar="N",
                    help="designs solved and kept together (default 12): an interruption loses at most one chunk")
+    add_cluster_options(p)
     add_set_option(p, BLOCK_SET_HELP)
     add_output_options(p, plot=False)
     add_device_option(p)
@@ -53,6 +55,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--resume", "needs --out: the interrupted run's designs are kept beside its output")
     if args.chunk < 1:
         raise InputError("--chunk", f"must be at least 1, got {args.chunk}")
+    from softbot.interfaces.dask_sweep import check_cluster_options, cluster  # (dask only for --workers/--scheduler)
+
+    check_cluster_options(args.workers, args.scheduler)  # refused before a store is started
     voltages = parse_voltages(args.voltage)
     loads = parse_loads(args.load)
     store = None
@@ -66,7 +71,12 @@ def run(args: argparse.Namespace) -> int:
         if args.resume and store is not None:  # (claim never gives None to --resume)
             resuming("table", len(store.finished()), n, "designs")
     try:
-        t = chunked_table(voltages, loads, sets, store=store, chunk=args.chunk)
+        with cluster(args.workers, args.scheduler) as executor:
+            t = chunked_table(voltages, loads, sets, store=store, chunk=args.chunk, executor=executor)
+    except InputError:
+        if store is not None and not args.resume and not store.finished():
+            store.remove()  # (a scheduler out of reach): no empty store is left to be refused as an interrupted run
+        raise
     except KeyboardInterrupt:
         from softbot.interfaces.sweep_store import interrupted
 
