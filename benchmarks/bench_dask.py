@@ -18,7 +18,7 @@ ROBOT = Path(__file__).resolve().parents[1] / "tests" / "clamped_mass_beam.toml"
 AXIS = "mass_x=20:79:2.5mm"  # 24 points
 CHUNK = 4
 EMPTY_POINTS = 400  # chunks of one empty point each
-TABLE_VOLTS = [v * 250.0 for v in range(13)]  # 0..3 kV: 13 voltages x 4 loads x 84 designs
+TABLE_VOLTS = [v * 25.0 for v in range(121)]  # 0..3 kV in 25 V steps: 121 voltages x 4 loads x 84 designs
 TABLE_LOADS_G = [0.0, 1.0, 3.0, 6.0]
 TABLE_CHUNK = 12
 
@@ -66,7 +66,6 @@ def run() -> dict[str, Any]:
     ref = table()  # warm: the chunk shape compiled
     n_designs = len(ref.ids)
     n_chunks = -(-n_designs // TABLE_CHUNK)
-    t_tab_in = min(_timed(table) for _ in range(2))
     cases = []
     for workers in (1, 2):
         t0 = time.perf_counter()
@@ -81,7 +80,9 @@ def run() -> dict[str, Any]:
             warm_table = time.perf_counter() - t1
             same = all(np.array_equal(getattr(got, k), getattr(ref, k), equal_nan=True) for k in ("theta", "valid"))
             assert same, "the cluster's table is not the in-process one"
-            t_tab = min(_timed(lambda ex=ex: table(ex)) for _ in range(2))
+            # in process and on the cluster timed side by side (this machine's other load drifts)
+            t_tab_in = min(_timed(table) for _ in range(3))
+            t_tab = min(_timed(lambda ex=ex: table(ex)) for _ in range(3))
         cases.append({"name": f"sweep points, {workers} local worker{'s' if workers > 1 else ''} vs in process",
                       "unit": "points/s", "softbot": n / t, "baseline": n / t_in, "ratio": t_in / t,
                       "compile_s": startup})
