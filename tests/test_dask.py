@@ -125,9 +125,11 @@ def test_cluster_options_refused_in_one_line(tmp_path: Path, capsys: pytest.Capt
 
     for extra, word in ((["--workers", "0"], "--workers"), (["--scheduler", "localhost:1"], "--scheduler"),
                         (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers")):
-        assert main(["sweep", str(ROBOT), "--over", "mass_x=20,30mm", *extra]) == 2
+        out = tmp_path / "s.nc"
+        assert main(["sweep", str(ROBOT), "--over", "mass_x=20,30mm", "--out", str(out), *extra]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and word in err[0], err
+        assert not list(tmp_path.iterdir())  # refused before a store was made: nothing to --resume after it
 
 
 def test_the_default_path_never_imports_dask(tmp_path: Path) -> None:

@@ -328,8 +328,8 @@ CHUNK = 256  # points evaluated (and kept by a store) together
 
 class PointStore(Protocol):
     """Where a sweep keeps its finished points as it goes, so an interrupted run loses nothing
-    (``softbot.interfaces.sweep_store``): each record is (outputs, "") or (None, why it failed), by
-    the point's flat index into the grid."""
+    (``softbot.interfaces.sweep_store``, or ``interfaces.zarr_store`` for a Zarr output): each record
+    is (outputs, "") or (None, why it failed), by the point's flat index into the grid."""
 
     def done(self) -> dict[int, tuple[dict[str, Any] | None, str]]: ...
 

@@ -73,8 +73,10 @@ def run(args: argparse.Namespace) -> int:
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
     check_kind(doc)  # an unknown kind is refused before any work
     select_device(args.device)
-    from softbot.interfaces.dask_sweep import cluster
+    from softbot.interfaces.dask_sweep import check_cluster_options, cluster
     from softbot.studies import sweep as sw
+
+    check_cluster_options(args.workers, args.scheduler)  # before a store is made: a refusal leaves nothing
 
     axes = [sw.parse_axis(doc, item) for item in args.over]
     peak = sw.parse_axis(doc, args.peak_over) if args.peak_over else None
