@@ -140,6 +140,9 @@ def select_device(name: str | None) -> None:
         jax.config.update("jax_platforms", "cpu")
         jax.config.update("jax_default_device", jax.devices("cpu")[0])
         return
+    # allocate GPU memory as needed, not 75 % of it up front: Dask workers started from this process share
+    # the one device with it (read when the backend starts, which the next line does)
+    os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
     try:
         gpus = jax.devices("gpu")
     except RuntimeError:
