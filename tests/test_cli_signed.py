@@ -24,7 +24,7 @@ def test_signed_values_join_their_option():
 @pytest.mark.parametrize("argv,needle", [
     (["block", "--D", "0.31mm", "--L", "10mm", "--lambda1", "1.5", "--load", "-3g"], "--load: loads must be >= 0"),
     (["block", "--D", "0.31mm", "--L", "10mm", "--lambda1", "1.5", "--voltage", "-3kV"], "--voltage"),
-    (["walk", str(EXAMPLE), "--freq", "-5Hz"], "--freq: frequencies must be positive"),
+    (["walk", str(EXAMPLE), "--freq", "-5Hz"], "--freq: -5 Hz must be > 0 Hz (a drive frequency is positive"),
     (["walk", str(EXAMPLE), "--voltage", "-120V"], "--voltage: is an amplitude and must be >= 0"),
 ])
 def test_negative_quantities_are_refused_in_one_line(capsys, argv, needle):

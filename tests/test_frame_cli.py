@@ -117,7 +117,7 @@ def test_bad_robot_files(tmp_path, capsys, text: str, pattern: str) -> None:
     [
         (["response", str(EXAMPLE), "--freq", "30:5:0.1Hz"], r"--freq: empty range"),
         (["response", str(EXAMPLE), "--freq", "5:30:0.1kg"], r"--freq"),
-        (["response", str(EXAMPLE), "--freq", "0:3:1Hz"], r"must be positive"),
+        (["response", str(EXAMPLE), "--freq", "0:3:1Hz"], r"--freq: 0 Hz must be > 0 Hz \(a drive frequency"),
         (["modes", str(EXAMPLE), "--set", "payload=-3g"], r"negative"),
         (["modes", str(EXAMPLE), "--set", "nosuch=3g"], r"--set nosuch"),
         (["modes", "missing.toml"], r"no such robot file"),

@@ -42,6 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
+from softbot import validity
 from softbot.components import beam as beam_el
 from softbot.components.curves import CURVE_KINDS, ArchCurve
 from softbot.errors import InputError
@@ -609,8 +610,8 @@ class FrameBuilder:
                 pts = c.points_between(pa[0], pb[0], m.elements)
             else:
                 pts = pa + np.linspace(0.0, 1.0, m.elements + 1)[:, None] * (pb - pa)
-            if np.min(np.linalg.norm(np.diff(pts, axis=0), axis=1)) <= 0:
-                raise InputError(f"members.{label}", "has an element of zero length (coincident nodes)")
+            shortest = float(np.min(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+            validity.check("frame", {"member_length": shortest}, {"member_length": f"members.{label}"})
             k = m.elements
             names.extend(f"{label}#{i}" for i in range(1, k))
             xy.append(np.asarray(pts[1:k], dtype=float).reshape(-1, 2))

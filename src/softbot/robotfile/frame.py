@@ -64,6 +64,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from softbot import validity
 from softbot.errors import InputError
 from softbot.laws.damping import ConstantTau, DampingLaw, RateDependentTau, ViscousDashpot
 from softbot.materials import get_material
@@ -212,6 +213,8 @@ def section_from_spec(name: str, s: SectionSpec, q: Quantities) -> Section:
     if s.width is not None or s.thickness is not None:
         b = q(s.width, "length", f"{where}.width")
         t = q(s.thickness, "length", f"{where}.thickness")
+        validity.check("frame", {"section_width": b, "section_thickness": t},
+                       {"section_width": f"{where}.width", "section_thickness": f"{where}.thickness"})
         A, I = b * t, b * t**3 / 12.0
     else:
         A = _area(s, q, where)
@@ -363,8 +366,9 @@ def builder_from_doc(doc: dict[str, Any]) -> tuple[FrameBuilder, FrameSpec, Quan
     for i, ms in enumerate(spec.masses):
         m_ = q(ms.m, "mass", f"masses[{i}].m")
         J = q(ms.inertia, "inertia", f"masses[{i}].inertia", 0.0)
-        if m_ < 0 or J < 0:
-            raise InputError(f"masses[{i}]", f"mass and inertia must not be negative (m = {m_:g} kg)")
+        validity.check("frame", {"mass": m_}, {"mass": f"masses[{i}].m"})
+        if J < 0:
+            raise InputError(f"masses[{i}].inertia", f"must not be negative, got {J:g} kg m^2")
         fb.mass(ms.node, m_, J)
     for sup in spec.supports:
         fb.support(sup.node, *sup.fix)

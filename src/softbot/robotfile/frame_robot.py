@@ -26,6 +26,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
+from softbot import validity
 from softbot.errors import InputError
 from softbot.models.actuators import pair_vector
 from softbot.models.frame import FrameModel
@@ -120,8 +121,9 @@ def load(doc: dict[str, Any]) -> FrameRobot:
 def frequency_range(text: str, field: str = "--freq") -> np.ndarray:
     """A frequency sweep "start:stop:step unit" (or a list) in Hz, all positive."""
     freq = parse_range(text, "frequency", field)
-    if freq.size == 0 or np.any(freq <= 0):
-        raise InputError(field, "frequencies must be positive")
+    if freq.size == 0:
+        raise InputError(field, "no frequencies")
+    validity.check("frame", {"drive_frequency": freq}, {"drive_frequency": field})
     return freq
 
 

@@ -58,6 +58,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from softbot import validity
 from softbot.components import piezo_patch as pp
 from softbot.errors import InputError
 from softbot.frictiondata import friction_names, get_friction
@@ -148,8 +149,7 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
     if len(act.between) != 2:
         raise InputError(f"{where}.between", "must name two nodes")
     freq = q(ws.frequency, "frequency", "walk.frequency")
-    if not freq > 0:
-        raise InputError("walk.frequency", f"must be positive, got {freq:g} Hz")
+    validity.check("frame", {"drive_frequency": freq}, {"drive_frequency": "walk.frequency"})
     patch_info = None
     if act.kind == "piezo_patch":
         amp = q(ws.amplitude, "voltage", "walk.amplitude")

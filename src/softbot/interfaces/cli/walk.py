@@ -72,9 +72,12 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--steps", f"must be a whole number from 20 to 100000, got {args.steps}")
     freqs = None
     if args.freq is not None:
+        from softbot import validity
+
         freqs = parse_range(args.freq, "frequency", "--freq")
-        if freqs.size == 0 or np.any(freqs <= 0):
-            raise InputError("--freq", f"frequencies must be positive, got {args.freq!r}")
+        if freqs.size == 0:
+            raise InputError("--freq", f"no frequencies in {args.freq!r}")
+        validity.check("frame", {"drive_frequency": freqs}, {"drive_frequency": "--freq"})
         if freqs.size > 2000:
             raise InputError("--freq", f"{freqs.size} frequencies; at most 2000")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
