@@ -67,7 +67,7 @@ def test_two_workers_equal_the_in_process_sweep(executor: DaskExecutor) -> None:
     doc = load_robot_file(ROBOT)
     ref = sw.run_sweep(doc, _axes(doc), chunk=2)
     assert ref.failed[:, 0].all() and not ref.failed[:, 1:].any()  # zero thickness fails, with its reason
-    assert all("must be positive" in r for r in ref.reasons[:, 0])
+    assert all("must be > 0 m (a section has a positive thickness)" in r for r in ref.reasons[:, 0])
     seen: list[int] = []
     got = sw.run_sweep(doc, _axes(doc), chunk=2, executor=executor, progress=lambda i, n: seen.append(i))
     _same(ref, got)

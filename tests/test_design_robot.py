@@ -88,3 +88,54 @@ def test_cli_design_json_plot_and_one_line_errors(tmp_path: Path, capsys: pytest
         assert main(["design", str(ROBOT), "--samples", "2", "--starts", "1", *argv]) == 2
         err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln]
         assert len(err) == 1 and word in err[0], err
+
+
+@pytest.mark.parametrize("suffix", [".nc", ".zarr"])
+def test_cli_design_writes_its_landscape_and_resumes_it(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                         monkeypatch: pytest.MonkeyPatch, suffix: str) -> None:
+    """``--out`` writes the exploration's landscape (the sweep of the same grid, to the bit); an
+    interrupted exploration resumes computing only the points it had not kept; a refusal leaves no store."""
+    import xarray as xr
+
+    from softbot.interfaces.cli.main import main
+    from softbot.studies import sweep as sw
+
+    args = ["design", str(ROBOT), "--minimize", "f1_hz", "--free", "mass_x=30:70mm", "--choose",
+            "thickness=0.8,1mm", "--samples", "4", "--starts", "1", "--max-evals", "20", "--chunk", "3", "--json"]
+    ref = tmp_path / f"ref{suffix}"
+    assert main([*args, "--out", str(ref)]) == 0
+    first = json.loads(capsys.readouterr().out)
+    sweep = tmp_path / "sweep.nc"
+    assert main(["sweep", str(ROBOT), "--over", "mass_x=30,43.3333333333333333,56.6666666666666667,70mm",
+                 "--over", "thickness=0.8,1mm", "--out", str(sweep), "--json"]) == 0
+    capsys.readouterr()
+    land = xr.open_zarr(ref).load() if suffix == ".zarr" else xr.load_dataset(ref)
+    np.testing.assert_allclose(land["f1_hz"].values, xr.load_dataset(sweep)["f1_hz"].values, rtol=1e-12)
+    assert np.array(first["landscape"]["f1_hz"]).shape == land["f1_hz"].shape == (4, 2)
+
+    out = tmp_path / f"cut{suffix}"
+    real, calls = sw.evaluate_chunk, []
+
+    def stop_after_two(*a, **k):  # Ctrl-C as the third chunk starts: two chunks (6 points) kept
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(sw, "evaluate_chunk", stop_after_two)
+    assert main([*args, "--out", str(out)]) == 130
+    assert "interrupted: 6 points kept" in capsys.readouterr().err
+    monkeypatch.setattr(sw, "evaluate_chunk", real)
+    computed: list[int] = []
+    monkeypatch.setattr(sw, "evaluate_chunk", lambda *a, **k: computed.extend(a[3]) or real(*a, **k))
+    assert main([*args, "--out", str(out), "--resume"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert computed == [6, 7]  # only the two points no chunk held
+    assert again["optimum"] == first["optimum"] and again["value"] == first["value"]
+    land2 = xr.open_zarr(out).load() if suffix == ".zarr" else xr.load_dataset(out)
+    np.testing.assert_array_equal(land2["f1_hz"].values, land["f1_hz"].values)
+
+    bad = tmp_path / f"bad{suffix}"
+    assert main([*args[:3], "speed_nope", *args[4:], "--out", str(bad)]) == 2
+    capsys.readouterr()
+    assert not bad.exists() and not Path(str(bad) + ".parts").exists()

@@ -154,6 +154,13 @@ class KeptRun:
             self._lock.close()
             self._lock = None
 
+    def discard_if_empty(self) -> None:
+        """Remove a store that holds no finished point (a run refused after it was made): left behind, it
+        would be taken for an interrupted run."""
+        if not self.finished():  # type: ignore[attr-defined]
+            self.release()
+            shutil.rmtree(self.where, ignore_errors=True)  # (a Zarr store: the output itself)
+
 
 class SweepStore(KeptRun):
     """The finished chunks of one sweep (see the module docstring)."""

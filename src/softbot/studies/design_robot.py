@@ -37,6 +37,7 @@ from softbot.studies.sweep import (
     Axis,
     Executor,
     KindOutputs,
+    PointStore,
     SweepResult,
     parse_axis,
     run_sweep,
@@ -186,15 +187,23 @@ class DesignResult:
         })
 
 
+def exploration_axes(doc: dict[str, Any], free: list[Free], choices: list[Axis], samples: int = SAMPLES) -> list[Axis]:
+    """The axes of the exploration grid: ``samples`` values across each free range, then the choices."""
+    axes = [si_axis(doc, f.path, np.linspace(f.lo, f.hi, samples), f.unit or "dimensionless")
+            if f.si_unit else _plain_axis(f, samples) for f in free]
+    return [Axis(f.name, a.path, a.values, a.unit, a.texts) for f, a in zip(free, axes, strict=True)] + list(choices)
+
+
 def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[Axis], maximize: bool = True,
            samples: int = SAMPLES, starts: int = STARTS, max_evals: int = MAX_EVALS,
            executor: Executor | None = None, chunk: int = 256,
            progress: Callable[[int, int], None] | None = None, peak: Axis | None = None,
-           peak_of: str = "speed_mm_s") -> DesignResult:
+           peak_of: str = "speed_mm_s", store: PointStore | None = None) -> DesignResult:
     """The design of ``doc`` whose ``objective`` output is largest (``maximize``) or smallest over the
     ``free`` ranges and the ``choices`` (see the module docstring). With ``peak`` (an inner axis, e.g.
     the drive frequency of a walking robot), each design is evaluated at its own peak of ``peak_of``
-    over it, batched as the sweep's ``--peak-over`` is."""
+    over it, batched as the sweep's ``--peak-over`` is. ``store``: the exploration's points kept as they
+    finish (``exploration_axes`` are its axes), so an interrupted design resumes its exploration."""
     if not free and not choices:
         raise InputError("--free", "give at least one free range or one choice")
     paths = [f.path for f in free] + [c.path for c in choices] + ([peak.path] if peak is not None else [])
@@ -206,12 +215,11 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         raise InputError("--starts", f"must be at least 1, got {starts}")
     sign = -1.0 if maximize else 1.0
     ev = KindOutputs(kind_module(doc), peak, peak_of)
-    grid_axes = [si_axis(doc, f.path, np.linspace(f.lo, f.hi, samples), f.unit or "dimensionless")
-                 if f.si_unit else _plain_axis(f, samples) for f in free]
-    grid_axes = [Axis(f.name, a.path, a.values, a.unit, a.texts) for f, a in zip(free, grid_axes, strict=True)]
+    grid_axes = exploration_axes(doc, free, [], samples)
     goal = "--maximize" if maximize else "--minimize"
     _check_objective(ev, doc, objective, goal)  # before the exploration, not after it
-    land = run_sweep(doc, grid_axes + choices, outputs=ev, executor=executor, chunk=chunk, progress=progress)
+    land = run_sweep(doc, grid_axes + choices, outputs=ev, executor=executor, chunk=chunk, progress=progress,
+                     store=store)
     if objective not in land.outputs:
         have = ", ".join(land.outputs) or "none (every point failed)"
         raise InputError(goal, f"no output {objective!r} for this robot; outputs: {have}")

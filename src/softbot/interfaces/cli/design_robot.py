@@ -11,7 +11,7 @@ import argparse
 
 from softbot.errors import InputError
 from softbot.interfaces.cli import common
-from softbot.interfaces.cli.sweep import progress_bar
+from softbot.interfaces.cli.sweep import check_out, open_store, progress_bar, write_out
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.kinds import check_kind
 
@@ -37,6 +37,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-evals", type=int, default=80, metavar="N",
                    help="point evaluations per refinement (default 80)")
     p.add_argument("--chunk", type=int, default=256, metavar="N", help="exploration points per chunk (default 256)")
+    p.add_argument("--out", metavar="FILE.nc|FILE.zarr",
+                   help="write the exploration's landscape (every output at every grid point); its points are "
+                        "kept as they finish (FILE.parts/, or the Zarr store itself)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted design to the same --out: explored points are not computed again")
     common.add_cluster_options(p)
     common.add_device_option(p)
     common.add_set_option(p)
@@ -53,11 +58,16 @@ def run(args: argparse.Namespace) -> int:
     for name in ("samples", "starts", "max_evals", "chunk"):
         if getattr(args, name) < 1:
             raise InputError(f"--{name.replace('_', '-')}", f"must be at least 1, got {getattr(args, name)}")
+    if args.out is not None and args.out.lower().endswith(".csv"):
+        raise InputError("--out", f"{args.out!r}: the landscape is N-D; use FILE.nc or FILE.zarr")
+    check_out(args.out, args.resume, args.chunk, 2)
     doc = with_values(load_robot_file(args.robot), common.parse_sets(args.set))
     check_kind(doc)
     common.select_device(args.device)
-    from softbot.interfaces.dask_sweep import cluster
+    from softbot.interfaces.dask_sweep import check_cluster_options, cluster
     from softbot.studies import design_robot as dr
+
+    check_cluster_options(args.workers, args.scheduler)
 
     free = [dr.parse_free(doc, item) for text in args.free for item in dr.split_items(text)]
     choices = [dr.parse_choice(doc, item) for text in args.choose for item in dr.split_items(text)]
@@ -70,11 +80,27 @@ def run(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise InputError(exc.field.replace("--over", "--peak-over"), exc.message) from None
     bar = progress_bar("exploring")
-    with cluster(args.workers, args.scheduler) as executor:
-        result = dr.design(doc, objective, free, choices, maximize=args.maximize is not None,
-                           samples=args.samples, starts=args.starts, max_evals=args.max_evals,
-                           executor=executor, chunk=args.chunk, progress=None if args.json else bar,
-                           peak=peak, peak_of=args.peak_of)
+    if args.samples < 2:
+        raise InputError("--samples", f"must be at least 2, got {args.samples}")
+    spec = {"command": "design", "robot": doc, "free": args.free, "choose": args.choose, "samples": args.samples,
+            "peak_over": args.peak_over, "peak_of": args.peak_of}
+    axes = dr.exploration_axes(doc, free, choices, args.samples)
+    store, chunk = open_store("design", args.out, spec, args.resume, axes, args.chunk)
+    try:
+        with cluster(args.workers, args.scheduler) as executor:
+            result = dr.design(doc, objective, free, choices, maximize=args.maximize is not None,
+                               samples=args.samples, starts=args.starts, max_evals=args.max_evals,
+                               executor=executor, chunk=chunk, progress=None if args.json else bar,
+                               peak=peak, peak_of=args.peak_of, store=store)
+    except KeyboardInterrupt:
+        from softbot.interfaces.sweep_store import interrupted
+
+        return interrupted("design", len(store.finished()) if store is not None else 0, "points", store)
+    except InputError:
+        if store is not None:
+            store.discard_if_empty()  # refused before it explored anything (an output the robot lacks)
+        raise
+    write_out(args.out, store, result.landscape)
     if args.plot:
         from softbot.interfaces.plots_design_robot import plot_design
 
@@ -93,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{result.evaluations} evaluations; converged: {'yes' if result.converged else 'no'}; verified at the "
           "optimum by the kind's point evaluation")
     common.print_flags(result.flags)
-    if args.plot:
-        print(f"wrote {args.plot}")
+    for written in (args.out, args.plot):
+        if written:
+            print(f"wrote {written}")
     return 0
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.common import (
@@ -57,19 +57,72 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def check_out(out: str | None, resume: bool, chunk: int, n_axes: int) -> None:
+    """``--out``, ``--resume`` and ``--chunk`` of a command whose result is a sweep, refused in one line."""
+    if out is not None and not out.lower().rstrip("/").endswith((".nc", ".csv", ".zarr")):
+        raise InputError("--out", f"{out!r} must end in .nc (NetCDF), .csv (one axis) or .zarr (Zarr store)")
+    if out is not None and out.lower().endswith(".csv") and n_axes != 1:
+        raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
+    if resume and out is None:
+        raise InputError("--resume", "needs --out: the interrupted run's points are kept beside its output")
+    if chunk < 1:
+        raise InputError("--chunk", f"must be at least 1, got {chunk}")
+
+
+def _is_zarr(out: str) -> bool:
+    return out.lower().rstrip("/").endswith(".zarr")
+
+
+def open_store(command: str, out: str | None, spec: dict[str, Any], resume: bool, axes: list[Any],
+               chunk: int) -> tuple[SweepStore | ZarrStore | None, int]:
+    """The resumable store of a sweep written to ``out`` (None without ``out``) and the chunk size to run
+    with (a resumed Zarr store keeps its own): ``FILE.parts/`` beside a .nc or .csv, the store itself for
+    .zarr. Says ``resuming: ...`` on a resumed run."""
+    if out is None:
+        return None, chunk
+    import math
+
+    from softbot.interfaces.sweep_store import SweepStore, resuming
+
+    store: SweepStore | ZarrStore | None
+    if _is_zarr(out):  # the output is the store (imports zarr)
+        from softbot.interfaces.zarr_store import ZarrStore
+
+        zs = ZarrStore.claim(out, spec, resume=resume)
+        zs.prepare(axes, chunk)
+        store, chunk = zs, zs.chunk
+    else:
+        store = SweepStore.claim(out, spec, resume=resume)
+    if resume and store is not None:
+        resuming(command, len(store.finished()), math.prod(len(a.values) for a in axes), "points")
+    return store, chunk
+
+
+def write_out(out: str | None, store: SweepStore | ZarrStore | None, result: Any) -> None:
+    """The finished sweep ``result`` to ``out`` (.zarr: into its store; .csv; .nc), the parts store removed."""
+    if out is None:
+        return
+    from softbot.interfaces import writers
+    from softbot.interfaces.sweep_store import SweepStore
+
+    if _is_zarr(out):
+        from softbot.interfaces.zarr_store import ZarrStore
+
+        assert isinstance(store, ZarrStore)
+        store.finish(result)  # the grid into the store, the running parts out
+    elif out.lower().endswith(".csv"):
+        writers.write_sweep_csv(result, out)
+    else:
+        writers.write_netcdf(result, out)
+    if isinstance(store, SweepStore):
+        store.remove()  # the output holds every point now
+
+
 def run(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
     if not args.over:
         raise InputError("--over", "give at least one axis, e.g. --over leg_length=40:70:10mm")
-    if args.out is not None and not args.out.lower().rstrip("/").endswith((".nc", ".csv", ".zarr")):
-        raise InputError("--out", f"{args.out!r} must end in .nc (NetCDF), .csv (one axis) or .zarr (Zarr store)")
-    zarr_out = args.out is not None and args.out.lower().rstrip("/").endswith(".zarr")
-    if args.out is not None and args.out.lower().endswith(".csv") and len(args.over) != 1:
-        raise InputError("--out", "a CSV file holds one axis; use FILE.nc for an N-D sweep")
-    if args.resume and args.out is None:
-        raise InputError("--resume", "needs --out: the interrupted run's points are kept beside its output")
-    if args.chunk < 1:
-        raise InputError("--chunk", f"must be at least 1, got {args.chunk}")
+    check_out(args.out, args.resume, args.chunk, len(args.over))
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
     check_kind(doc)  # an unknown kind is refused before any work
     select_device(args.device)
@@ -80,24 +133,8 @@ def run(args: argparse.Namespace) -> int:
 
     axes = [sw.parse_axis(doc, item) for item in args.over]
     peak = sw.parse_axis(doc, args.peak_over) if args.peak_over else None
-    store: SweepStore | ZarrStore | None = None
-    chunk = args.chunk
-    if args.out is not None:
-        from softbot.interfaces.sweep_store import SweepStore, resuming
-
-        spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
-        if zarr_out:  # the output is the store (imports zarr)
-            from softbot.interfaces.zarr_store import ZarrStore
-
-            zs = ZarrStore.claim(args.out, spec, resume=args.resume)
-            zs.prepare(axes, args.chunk)
-            store, chunk = zs, zs.chunk
-        else:
-            store = SweepStore.claim(args.out, spec, resume=args.resume)
-        if args.resume and store is not None:
-            import math
-
-            resuming("sweep", len(store.finished()), math.prod(len(a.values) for a in axes), "points")
+    spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
+    store, chunk = open_store("sweep", args.out, spec, args.resume, axes, args.chunk)
     try:
         with cluster(args.workers, args.scheduler) as executor:
             result = sw.run_sweep(doc, axes, progress=progress_bar(), peak=peak, peak_of=args.peak_of,
@@ -110,15 +147,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
     from softbot.interfaces import writers
 
-    if args.out:
-        if zarr_out:
-            zs.finish(result)  # the grid into the store, the running parts out
-        elif args.out.lower().endswith(".csv"):
-            writers.write_sweep_csv(result, args.out)
-        else:
-            writers.write_netcdf(result, args.out)
-        if isinstance(store, SweepStore):
-            store.remove()  # the output holds every point now
+    write_out(args.out, store, result)
     if args.plot:
         writers.plot_sweep(result, args.plot, args.output)
     if args.json:
