@@ -6,6 +6,8 @@ Cases (rates in chains per second; compile time reported separately):
   chain3_exhaustive_loaded     the same with a 3 g tip weight  vs the same fsolve
   design_chain3_end_to_end     ``design_chain``: the exhaustive m = 3 search for one tip target at 2 kV, top 5,
                                each verified by sweep_chain (second call: compiled)   vs the fsolve search
+  design_chain4_beam_and_bound m = 4 (49.8 million chains): beam search, its rigorous bound and gap, then
+                               branch and bound (``prove``); reports whether it proved the optimum
 
 The machine is shared: each case reports wall and CPU seconds and the load average around the run.
 """
@@ -79,5 +81,21 @@ def run() -> dict:
         "ratio": base_search_s / wall, "compile_s": first - wall, "wall_s": wall, "cpu_s": cpu,
         "best_error_mm": r.designs[0].error * 1e3, "verified_stable": all(d.stable for d in r.designs),
         "dropped": len(r.dropped), "load_average": os.getloadavg()[0],
+    })
+    # m = 4 (84^4 = 49.8 million chains): the beam search with its rigorous bound, then branch and bound
+    t4 = parse_target("25,0,45mm @ 2kV")
+    wall4, cpu4, r4 = _timed(lambda: design_chain([t4], 4, ids, [[0.0]] * 4, np.array([2000.0]), top_k=3,
+                                                  prove=True, refine=False))
+    space4 = float(n) ** 4
+    c4 = r4.certificate
+    cases.append({
+        "name": "design_chain4_beam_and_bound", "unit": "searches/s", "softbot": 1 / wall4,
+        "baseline": 1 / (space4 / base_rate), "ratio": space4 / base_rate / wall4, "compile_s": 0.0,
+        "wall_s": wall4, "cpu_s": cpu4, "space_chains": space4, "evaluated_chains": r4.evaluated,
+        "best_error_mm": r4.designs[0].search_error * 1e3 if r4.designs else None,
+        "bound_mm": None if r4.bound is None else r4.bound * 1e3,
+        "gap_mm": None if r4.gap is None else r4.gap * 1e3,
+        "proven": None if c4 is None else c4.proven, "stopped_at_block": None if c4 is None else c4.stopped_at,
+        "note": "baseline: the exhaustive fsolve search of the same space, extrapolated; compile included in wall",
     })
     return {"benchmark": "design", "cases": cases}
