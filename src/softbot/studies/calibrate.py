@@ -17,6 +17,16 @@ residuals go to zero where a solution exists) but the data say nothing about sca
 error follows; ``stderr`` is then NaN (null in JSON) and ``exactly_determined`` is true. This is how the
 building-block defaults t0 and h_c are identified from the two stated ends of the look-up table's range
 (``softbot.studies.identify``). A square system that has no exact solution is reported as not converged.
+
+The validity envelope (``data/validity/blocks.toml``): every block the rows describe (their D, L, lambda1
+and extra columns, with the other parameters at their given or default values and the fitted ones at
+their starting values) is checked as ``softbot block`` checks its inputs
+(``robotfile.block_inputs.check_values``): an impossible one is refused (``InputError`` naming the row).
+The answer then carries a ``Flag`` for each validity bound the data or the fit cross (``envelope_flags``):
+measured voltages and loads beyond the calibrated ones, geometry beyond the look-up table's (with the
+fitted parameters in place: a fitted stretch or cap length counts), the fitted parameters describing no
+real block (``fitted_impossible``), and a particle-swarm parameter that ended at the end of its search
+range (``fit_at_bound``: not an interior optimum). Least squares is unbounded, so no bound can stop it.
 """
 
 from __future__ import annotations
@@ -31,11 +41,13 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import least_squares
 
+from softbot import validity
 from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
 from softbot.errors import InputError
 from softbot.models import single_block as sb
 from softbot.results import Flag, dataset_attrs, header, json_ready
+from softbot.robotfile.block_inputs import check_values, envelope_inputs
 from softbot.studies.measurements import Measurements
 from softbot.studies.sweep import PointStore
 
@@ -58,10 +70,11 @@ class Calibration:
     iterations: int
     message: str
     exactly_determined: bool = False  # n rows = k parameters: solved, no standard error follows
+    envelope: tuple[Flag, ...] = ()  # the data and the fit against the validity envelope (envelope_flags)
 
     @property
     def flags(self) -> tuple[Flag, ...]:
-        out = []
+        out = list(self.envelope)
         if not self.converged:
             out.append(Flag("not_converged", float(self.iterations), math.nan,
                             f"the fit did not converge: {self.message}"))
@@ -143,21 +156,8 @@ def calibrate(
 ) -> Calibration:
     """``store`` (``--method pso`` only): the swarm's state is kept there after every iteration, and a
     state it already holds (an interrupted run's) is continued from."""
-    fixed = dict(fixed or {})
-    for k in names:
-        if k not in FITTABLE:
-            raise InputError("--fit", f"cannot fit {k!r}; fittable: {', '.join(FITTABLE)}")
-        if k in meas.extra:
-            raise InputError("--fit", f"{k!r} is a column of the data; it cannot also be fitted")
-    if len(set(names)) != len(names):
-        raise InputError("--fit", "a parameter is named twice")
-    if len(meas) < len(names):
-        raise InputError("DATA", f"{len(meas)} rows cannot determine {len(names)} parameters")
+    start, fixed = check_request(meas, names, fixed)
     square = len(meas) == len(names)
-    start = np.array([fixed.pop(k, blk.PAPER_DEFAULTS.get(k, np.nan)) for k in names], dtype=float)
-    if np.any(~np.isfinite(start)) or np.any(start == 0):
-        bad = [k for k, s in zip(names, start, strict=True) if not np.isfinite(s) or s == 0]
-        raise InputError("--fit", f"{', '.join(bad)} has no non-zero starting value; give one with --set")
     tnames = tuple(names)
     predict, jac, status = make_predictor(meas, fixed, tnames, start)
     y = meas.theta
@@ -203,10 +203,14 @@ def calibrate(
     theta_model = r + y
     nz = np.abs(y) > 1e-12
     mape = float(np.mean(np.abs(r[nz] / y[nz])) * 100) if np.any(nz) else float("nan")
+    fitted = dict(zip(names, (x * start).tolist(), strict=True))
+    envelope = envelope_flags(meas, fixed, fitted)
+    if method == "pso":
+        envelope += search_bound_flags(tnames, start, np.asarray(x, dtype=float), bounds)
     return Calibration(
         names=tnames,
         start=dict(zip(names, start.tolist(), strict=True)),
-        fitted=dict(zip(names, (x * start).tolist(), strict=True)),
+        fitted=fitted,
         stderr=dict(zip(names, se.tolist(), strict=True)),
         theta_model=theta_model,
         residual=r,
@@ -217,7 +221,99 @@ def calibrate(
         iterations=nit,
         message=msg,
         exactly_determined=square,
+        envelope=envelope,
     )
+
+
+def check_request(meas: Measurements, names: list[str], fixed: dict[str, float] | None = None,
+                  ) -> tuple[np.ndarray, dict[str, float]]:
+    """Refuse (``InputError``) a calibration that cannot be made, before any compute (and before a
+    store is claimed): unknown or repeated names, fewer rows than parameters, no starting value, or a
+    row whose block is impossible (``check_values``: the refusals of ``softbot block``, the field
+    named ``DATA: row i, NAME``). Returns the starting values of ``names`` and the parameters held."""
+    fixed = dict(fixed or {})
+    for k in names:
+        if k not in FITTABLE:
+            raise InputError("--fit", f"cannot fit {k!r}; fittable: {', '.join(FITTABLE)}")
+        if k in meas.extra:
+            raise InputError("--fit", f"{k!r} is a column of the data; it cannot also be fitted")
+    if len(set(names)) != len(names):
+        raise InputError("--fit", "a parameter is named twice")
+    if len(meas) < len(names):
+        raise InputError(meas.source, f"{len(meas)} rows cannot determine {len(names)} parameters")
+    start = np.array([fixed.pop(k, blk.PAPER_DEFAULTS.get(k, np.nan)) for k in names], dtype=float)
+    if np.any(~np.isfinite(start)) or np.any(start == 0):
+        bad = [k for k, s in zip(names, start, strict=True) if not np.isfinite(s) or s == 0]
+        raise InputError("--fit", f"{', '.join(bad)} has no non-zero starting value; give one with --set")
+    blocks, first, _ = meas.row_blocks({**fixed, **dict(zip(names, start.tolist(), strict=True))})
+    for i in np.argsort(first):  # the first offending row is the one named
+        check_values(blocks[i], where=f"{meas.source}: row {int(first[i]) + 2}, ")
+    return start, fixed
+
+
+# the block parameters each envelope quantity of a block is computed from (robotfile.block_inputs)
+_FROM = {"rod_diameter": ("D",), "free_length": ("L",), "film_thickness": ("t0",),
+         "block_mass": ("block_mass",), "lambda1": ("lambda1",), "lambda2": ("lambda2", "stretch_product"),
+         "slenderness": ("L", "D"), "cap_fraction": ("L", "L_rigid")}
+
+
+def envelope_flags(meas: Measurements, fixed: dict[str, float], fitted: dict[str, float]) -> tuple[Flag, ...]:
+    """The data and the fit against the blocks' validity envelope: one ``Flag`` per validity bound
+    crossed, its value the worst one (the largest measured voltage, say), its reason the envelope's,
+    prefixed with how many rows cross it and which is the worst. The geometry is each row's block with
+    the ``fitted`` parameters in place; fitted parameters that make a block impossible give one
+    ``fitted_impossible`` flag (a fit is an answer, so it is flagged, not refused), and the geometry is
+    then checked at the parameters held instead."""
+    flags: list[Flag] = []
+    at = f" (at the fitted {', '.join(fitted)})" if fitted else ""
+    for f in validity.check("blocks", {"voltage": meas.voltage, "payload": meas.load}):
+        flags.append(_rows_flag(f, meas, meas.voltage if f.name.startswith("voltage") else meas.load, "measured "))
+    blocks, first, inverse = meas.row_blocks({**fixed, **fitted})
+    try:
+        for i in np.argsort(first):
+            check_values(blocks[i], where=f"{meas.source}: row {int(first[i]) + 2}, ")
+    except InputError as exc:
+        name = exc.field.rsplit(", ", 1)[-1]
+        flags.append(Flag("fitted_impossible", float(fitted.get(name, math.nan)), math.nan,
+                          f"the fitted parameters describe no real block{at}: {exc.field}: {exc.message}"))
+        blocks, first, inverse = meas.row_blocks(fixed)  # the geometry at the parameters held
+        fitted = {}
+    inputs = [envelope_inputs(b) for b in blocks]
+    # cap_bore is only the limit of an impossible bound, checked per block by check_values above
+    values = {q: np.array([x[q] for x in inputs])[inverse] for q in inputs[0] if q != "cap_bore"}
+    for f in validity.check("blocks", values):
+        q = next(b.quantity.name for b in validity.bounds("blocks") if b.name == f.name)
+        by_fit = [k for k in _FROM.get(q, ()) if k in fitted]
+        flags.append(_rows_flag(f, meas, values[q], f"with the fitted {', '.join(by_fit)}, " if by_fit else ""))
+    return tuple(flags)
+
+
+def _rows_flag(f: Flag, meas: Measurements, xs: np.ndarray, what: str) -> Flag:
+    """``f`` with its reason saying how many of the rows cross its bound and which row is the worst."""
+    bound = next(b for b in validity.bounds("blocks") if b.name == f.name)
+    xs = np.asarray(xs, dtype=float)
+    k = sum(bound.crossed(float(x), f.limit) for x in xs)
+    worst = int(np.flatnonzero(xs == f.value)[0]) + 2
+    return Flag(f.name, f.value, f.limit,
+                f"{what}in {k} of {len(xs)} rows of {meas.source} (the worst: row {worst}): {f.reason}")
+
+
+def search_bound_flags(names: tuple[str, ...], start: np.ndarray, x: np.ndarray,
+                       bounds: tuple[float, float]) -> tuple[Flag, ...]:
+    """A ``fit_at_bound`` flag for each parameter the particle swarm left at an end of its search range
+    ``bounds`` (x = p / p_start): the best value found there is not an interior optimum, the least-squares
+    optimum may lie beyond it."""
+    lo, hi = bounds
+    tol = 1e-9 * (hi - lo)
+    out = []
+    for k, s, xi in zip(names, start, x, strict=True):
+        for end, side in ((lo, "lower"), (hi, "upper")):
+            if abs(xi - end) <= tol:
+                out.append(Flag("fit_at_bound", float(xi * s), float(end * s),
+                                f"{k} = {xi * s:.6g} ended at the {side} end of the particle swarm's search range "
+                                f"({lo:g} to {hi:g} times its start {s:.6g}): not an interior optimum, the best fit "
+                                f"may lie beyond it; start {k} nearer with --set, or fit it by least squares"))
+    return tuple(out)
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,9 @@ REQUIRED = {"D": "length", "L": "length", "lambda1": "dimensionless", "voltage":
 
 @dataclass(frozen=True)
 class Measurements:
-    """Columns in SI (load in N, theta in rad); ``extra`` holds optional per-row block parameters."""
+    """Columns in SI (load in N, theta in rad); ``extra`` holds optional per-row block parameters.
+    ``source`` names the data in refusals and flags (the CSV file's name); rows are numbered as the
+    reader numbers them, the header being row 1 (so data row k is row k + 1)."""
 
     D: np.ndarray
     L: np.ndarray
@@ -37,9 +39,21 @@ class Measurements:
     load: np.ndarray
     theta: np.ndarray
     extra: dict[str, np.ndarray]
+    source: str = "DATA"
 
     def __len__(self) -> int:
         return int(self.theta.shape[0])
+
+    def row_blocks(self, params: dict[str, float]) -> tuple[list[dict[str, float]], np.ndarray, np.ndarray]:
+        """The distinct blocks the rows describe: each row's D, L, lambda1 and extra columns over
+        ``params`` (other block parameters, SI). Returns the blocks, the index of each block's first
+        row, and for each row the index of its block (so a check costs one call per design, not per row)."""
+        cols = {"D": self.D, "L": self.L, "lambda1": self.lambda1, **self.extra}
+        keys = list(cols)
+        table = np.column_stack([np.asarray(cols[k], dtype=float) for k in keys])
+        _, first, inverse = np.unique(table, axis=0, return_index=True, return_inverse=True)
+        blocks = [{**params, **{k: float(table[i, j]) for j, k in enumerate(keys)}} for i in first]
+        return blocks, np.asarray(first), np.asarray(inverse).ravel()
 
 
 def read_measurements(path: str | Path) -> Measurements:
@@ -114,7 +128,7 @@ def parse_measurements(text: str, name: str = "DATA") -> Measurements:
         raise InputError(name, "voltage and load must be >= 0")
     extra = {c: arr[c] for c in arr if c not in REQUIRED}
     return Measurements(D=arr["D"], L=arr["L"], lambda1=arr["lambda1"], voltage=arr["voltage"], load=arr["load"],
-                        theta=arr["theta"], extra=extra)
+                        theta=arr["theta"], extra=extra, source=name)
 
 
 def _eg(dim: str) -> str:

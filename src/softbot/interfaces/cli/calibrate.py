@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    from softbot.studies.calibrate import FITTABLE, calibrate
+    from softbot.studies.calibrate import FITTABLE, calibrate, check_request
     from softbot.studies.measurements import read_measurements
 
     check_png_path(args.plot)
@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(opt, f"must be at least 1, got {v}")
     fixed = overrides(args)
     meas = read_measurements(args.data)
+    check_request(meas, names, fixed)  # refused before a store is claimed (an impossible row, say)
     store = None
     if args.out is not None and args.method == "pso":
         from pathlib import Path
@@ -99,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from softbot.interfaces.plots import plot_residuals
 
-        plot_residuals(args.plot, meas, c)
+        plot_residuals(args.plot, meas, c, c.flags)  # the flags as the plot's footer
     if args.json:
         print_json(c.to_json())
         return 0
