@@ -100,6 +100,13 @@ def test_an_impossible_held_parameter_is_refused():
     assert e.value.field.endswith("t0")
 
 
+def test_measured_angles_past_the_rods_linear_range_are_flagged():
+    m = parse_measurements(HEADER + "\n0.31,10,1.8,0,1,20\n0.62,10,1.6,0,1,60\n", "bent.csv")
+    (f,) = envelope_flags(m, {}, {"E_NiTi": 44e9})
+    assert f.name == "niti_not_linear" and f.value == pytest.approx(0.31e-3 * np.radians(60) / 0.01)
+    assert f.reason.startswith("measured in 1 of 2 rows of bent.csv (the worst: row 3)")
+
+
 def test_fitted_parameters_are_held_against_the_envelope():
     m = parse_measurements(csv_text(), "in.csv")
     assert envelope_flags(m, {}, {"E_NiTi": 40e9}) == ()

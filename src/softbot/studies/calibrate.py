@@ -23,7 +23,8 @@ and extra columns, with the other parameters at their given or default values an
 their starting values) is checked as ``softbot block`` checks its inputs
 (``robotfile.block_inputs.check_values``): an impossible one is refused (``InputError`` naming the row).
 The answer then carries a ``Flag`` for each validity bound the data or the fit cross (``envelope_flags``):
-measured voltages and loads beyond the calibrated ones, geometry beyond the look-up table's (with the
+measured voltages and loads beyond the calibrated ones, measured angles that strain the rods past NiTi's
+linear range, geometry beyond the look-up table's (with the
 fitted parameters in place: a fitted stretch or cap length counts), the fitted parameters describing no
 real block (``fitted_impossible``), and a particle-swarm parameter that ended at the end of its search
 range (``fit_at_bound``: not an interior optimum). Least squares is unbounded, so no bound can stop it.
@@ -259,15 +260,18 @@ _FROM = {"rod_diameter": ("D",), "free_length": ("L",), "film_thickness": ("t0",
 
 def envelope_flags(meas: Measurements, fixed: dict[str, float], fitted: dict[str, float]) -> tuple[Flag, ...]:
     """The data and the fit against the blocks' validity envelope: one ``Flag`` per validity bound
-    crossed, its value the worst one (the largest measured voltage, say), its reason the envelope's,
+    crossed by the measured voltages, loads and bending strains (of the measured angles) or by the
+    rows' geometry, its value the worst one (the largest measured voltage, say), its reason the envelope's,
     prefixed with how many rows cross it and which is the worst. The geometry is each row's block with
     the ``fitted`` parameters in place; fitted parameters that make a block impossible give one
     ``fitted_impossible`` flag (a fit is an answer, so it is flagged, not refused), and the geometry is
     then checked at the parameters held instead."""
     flags: list[Flag] = []
     at = f" (at the fitted {', '.join(fitted)})" if fitted else ""
-    for f in validity.check("blocks", {"voltage": meas.voltage, "payload": meas.load}):
-        flags.append(_rows_flag(f, meas, meas.voltage if f.name.startswith("voltage") else meas.load, "measured "))
+    measured = {"voltage": meas.voltage, "payload": meas.load,
+                "niti_strain": validity.niti_bending_strain(meas.D, meas.theta, meas.L)}  # of the measured angles
+    for f in validity.check("blocks", measured):
+        flags.append(_rows_flag(f, meas, measured[_quantity(f)], "measured "))
     blocks, first, inverse = meas.row_blocks({**fixed, **fitted})
     try:
         for i in np.argsort(first):
@@ -282,10 +286,14 @@ def envelope_flags(meas: Measurements, fixed: dict[str, float], fitted: dict[str
     # cap_bore is only the limit of an impossible bound, checked per block by check_values above
     values = {q: np.array([x[q] for x in inputs])[inverse] for q in inputs[0] if q != "cap_bore"}
     for f in validity.check("blocks", values):
-        q = next(b.quantity.name for b in validity.bounds("blocks") if b.name == f.name)
+        q = _quantity(f)
         by_fit = [k for k in _FROM.get(q, ()) if k in fitted]
         flags.append(_rows_flag(f, meas, values[q], f"with the fitted {', '.join(by_fit)}, " if by_fit else ""))
     return tuple(flags)
+
+
+def _quantity(f: Flag) -> str:
+    return next(b.quantity.name for b in validity.bounds("blocks") if b.name == f.name)
 
 
 def _rows_flag(f: Flag, meas: Measurements, xs: np.ndarray, what: str) -> Flag:
