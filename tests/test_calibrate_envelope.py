@@ -127,6 +127,9 @@ def test_a_particle_swarm_stopped_by_its_search_range_says_so():
     (f,) = [f for f in c.flags if f.name == "fit_at_bound"]
     assert f.value == pytest.approx(0.95 * start) and f.limit == pytest.approx(0.95 * start)
     assert "lower end" in f.reason and "E_NiTi" in f.reason
+    # a range that leaves out the start: the swarm stays in it (the start is placed at its nearer end)
+    c = calibrate(m, ["E_NiTi"], method="pso", bounds=(1.1, 1.5), particles=4, pso_iters=6, seed=1)
+    assert c.fitted["E_NiTi"] == pytest.approx(1.1 * start) and "fit_at_bound" in names(c)
     assert search_bound_flags(("E_NiTi",), np.array([start]), np.array([0.876]), (0.5, 1.5)) == ()
     assert search_bound_flags(("E_NiTi",), np.array([start]), np.array([1.5]), (0.5, 1.5))[0].limit == 1.5 * start
 

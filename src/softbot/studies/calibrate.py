@@ -374,7 +374,7 @@ def _pso(f, dim: int, bounds: tuple[float, float], seed: int, n: int, iters: int
         pos, vel, best, best_cost, start = s.pos, s.vel, s.best.copy(), s.best_cost.copy(), s.iteration
     else:
         pos = rng.uniform(lo, hi, size=(n, dim))
-        pos[0] = 1.0  # the starting values are one of the particles
+        pos[0] = np.clip(1.0, lo, hi)  # the starting values are one of the particles (within the range)
         vel = rng.uniform(-(hi - lo), hi - lo, size=(n, dim)) * 0.1
         cost = np.array([f(p) for p in pos])
         best, best_cost, start = pos.copy(), cost.copy(), 0
