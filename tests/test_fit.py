@@ -59,6 +59,20 @@ def test_fit_recovers_known_parameters_of_a_synthetic_frame_robot() -> None:
     assert r10.stderr["tip"] == pytest.approx(10 * r1.stderr["tip"], rel=1e-3)
 
 
+def test_a_fit_stopped_by_its_search_box_is_flagged() -> None:
+    """E 1000x its start is out of the box (a factor BOUND = 100): the fit ends on the box's edge and says
+    so; the same targets from a start inside reach them without the flag."""
+    truth = cantilever(E="1.5 GPa")
+    tg = targets_of(truth, ["f1", "drive_force"])
+    r = F.fit(cantilever(E="1.5 MPa"), ["E_beam"], tg)
+    f = [x for x in r.flags if x.name == "fit_at_bound"]
+    assert len(f) == 1 and "E_beam" in f[0].reason and "upper" in f[0].reason
+    assert r.fitted["E_beam"] == pytest.approx(1.5e6 * F.BOUND, rel=1e-6) == f[0].value
+    ok = F.fit(cantilever(E="1 GPa"), ["E_beam"], tg)
+    assert ok.fitted["E_beam"] == pytest.approx(1.5e9, rel=1e-6)
+    assert "fit_at_bound" not in [x.name for x in ok.flags]
+
+
 def test_fit_reports_an_unidentifiable_pair() -> None:
     # k1 and k2 act in parallel at the same DOF: every output depends on k1 + k2 only
     truth = cantilever(k1="15 N/m", k2="25 N/m")

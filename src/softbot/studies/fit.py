@@ -684,6 +684,13 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
         flags = (Flag("not_identifiable", float(ident["rank"]), float(len(free)),
                       f"the targets fix {ident['rank']} of {len(free)} parameter combinations: the free ones "
                       "(identifiable.free) have no finite standard error"),)
+    for j, nm in enumerate(free):  # a fit stopped by its box is not an interior optimum
+        for edge, side in ((1.0 / BOUND, "lower"), (BOUND, "upper")):
+            if idx.size and j in idx and abs(x[j] / edge - 1.0) < 1e-6:
+                flags += (Flag("fit_at_bound", float(p[j]), float(p0[j] * edge),
+                               f"{nm} ended at the {side} end of its search range (a factor {BOUND:g} from its "
+                               "start): the box, not the targets, stopped it; the fitted value and its standard "
+                               "error are not those of an interior optimum"),)
     return FitResult(
         names=list(free), paths=[pp.path for pp in params], units=[pp.unit for pp in params],
         start={nm: float(v) for nm, v in zip(free, p0, strict=True)},
