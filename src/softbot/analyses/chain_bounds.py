@@ -151,7 +151,7 @@ def rest_bounds(table: blk.BlockParams, grid: AngleGrid, n_rest: int, load: floa
         # the first of the n_rest carries the most: n_rest − 1 blocks and the tip load beyond it
         levers = (n_rest - 1) ** 2 / 2  # Σ_{j<n−1} (j + ½), in lengths
         qbar = (w * (table.h / 2 + _longest(lo, hi, table) / 4) + (n_rest - 1) * w_max * own
-                + w_max * length * levers + jnp.asarray(load) * (own + (n_rest - 1) * length))
+                + w_max * length * levers + jnp.abs(jnp.asarray(load)) * (own + (n_rest - 1) * length))
         lo2, hi2 = enclose(grid, idx, qbar)
         lo, hi = jnp.maximum(lo, lo2), jnp.minimum(hi, hi2)
         length = jnp.max(_longest(lo, hi, table))
@@ -194,7 +194,7 @@ def prefix_box(idx: Array, phi: Array, table: blk.BlockParams, grid: AngleGrid, 
         q = w * (p.h / 2 + longest / 4)
         q = q + jnp.sum(jnp.where(after, w[None, :] * (own[:, None] + lever_mid), 0.0), axis=1)
         q = q + rest.weight * (n_rest * (own + lever_end) + rest.length * half_rest)
-        q = q + load * (own + lever_end + n_rest * rest.length)
+        q = q + jnp.abs(load) * (own + lever_end + n_rest * rest.length)  # (a signed load: its size)
         lo2, hi2 = enclose(grid, idx, q)
         return jnp.maximum(lo, lo2), jnp.minimum(hi, hi2)
 
