@@ -18,6 +18,10 @@
 * ``steady``: the mean step of the two halves of the measured cycles agrees to 5 % (or 1 nm);
 * ``contact_residual``: the largest contact-law residual of any step [m/s] (a stuck foot's slip
   speed, a landing foot's penetration rate), for the solver's honesty.
+* ``flags``: the walk against its envelopes (``_flags``: the piezo drive, the stance's grip, the
+  time step against the modes and the contact) and against small deflection (``deflection_flags``:
+  the stance's sag and the elastic stroke over the measured cycles, the rigid travel apart), plus
+  ``not_steady``.
 
 The initial state is the static equilibrium under gravity with every foot held (a KKT solve), so
 the transient is the drive's alone. ``walk_batch`` runs many (frequency, amplitude) pairs of one
@@ -38,6 +42,7 @@ import numpy as np
 
 from softbot import validity
 from softbot.analyses import walking as wk
+from softbot.analyses.frame_envelope import walk_values
 from softbot.analyses.modal_reduction import ReducedFrame, reduce
 from softbot.errors import InputError
 from softbot.laws.friction import DirectionalFriction
@@ -511,7 +516,7 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
                    + (s2.impact_loss - s1.impact_loss) - (s2.projection_energy - s1.projection_energy))
     de = float(e2 - e1)
     e_res = (de - work + losses) / work if abs(work) > 0 else 0.0
-    flags = list(_flags(p, f, a, solver))
+    flags = list(_flags(p, f, a, solver)) + list(deflection_flags(p, q_all))
     if not steady:
         flags.append(Flag("not_steady", math.nan, math.nan,
                               "the step per cycle still changes between the two halves of the measured "
@@ -558,6 +563,24 @@ def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[Flag]
         w_c = np.sqrt(p.robot.contact_stiffness / G_nn)
         steps["contact_step"] = float(validity.step_ratio(np.max(w_c), f, solver.steps_per_cycle))
     return out + list(validity.check("frame", steps))
+
+
+def deflection(p: Prepared, q: np.ndarray) -> dict[str, float]:
+    """``deflection_ratio`` (largest elastic nodal translation over the thinnest beam's depth) and
+    ``rotation`` (largest cross-section rotation, rigid pitch included) of a walk whose measured
+    states are ``q`` (``(n_t, n)``, e.g. a gait's ``trajectories["q"]``), the stance ``p.q0`` it starts
+    from included: the quantities of frame.toml's ``deflection_not_small`` and ``rotation_not_small``,
+    of the motion the walk simulated. Rigid travel does not count (softbot.analyses.frame_envelope.
+    elastic_motion gives the split and its reasoning). The states are the saved ones, 50 per drive
+    cycle: the peak of the drive harmonic is caught to 1 - cos(pi/50) = 0.2 %."""
+    return walk_values(p.robot.model, p.reduced, np.concatenate([p.q0[None, :], np.atleast_2d(q)]))
+
+
+def deflection_flags(p: Prepared, q: np.ndarray) -> tuple[Flag, ...]:
+    """The walk's small-deflection flags (``deflection``), with the names, limits and reasons of
+    ``softbot response``'s (softbot.analyses.frame_envelope.deflection_flags): the stance's sag and
+    the elastic stroke over the measured (steady) cycles, against one envelope."""
+    return validity.check("frame", deflection(p, q))
 
 
 def natural_frequencies_hz(p: Prepared) -> np.ndarray:
