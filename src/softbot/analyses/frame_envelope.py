@@ -8,6 +8,7 @@ weight (``softbot modes``), and the elastic motion of a walk (``softbot walk``, 
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -85,8 +86,34 @@ def elastic_motion(reduced: ReducedFrame, q: np.ndarray) -> np.ndarray:
     return u
 
 
-def walk_values(model: FrameModel, reduced: ReducedFrame, q: np.ndarray) -> dict[str, float]:
-    """``deflection_ratio`` and ``rotation`` of the states ``q`` of a walk (the worst over them; see
-    ``elastic_motion``)."""
-    return deflection_values(model, elastic_motion(reduced, q))
+_ONE_THREAD = 1 << 18  # OpenBLAS runs a GEMM of up to 2^18 multiply-adds on one thread
 
+
+def walk_values(model: FrameModel, reduced: ReducedFrame, q: np.ndarray) -> dict[str, float]:
+    """``deflection_ratio`` and ``rotation`` of the states ``q`` of a walk: those of
+    ``deflection_values(model, elastic_motion(reduced, q))`` (the worst over the states), node-wise.
+
+    A batched walk checks each of its gaits, so this is kept to a few tens of microseconds: the
+    products are elastic coordinates times each node's x, y and rotation rows (the rigid pitch adds
+    the same rotation to every node, the rigid translations none), in row blocks small enough for
+    BLAS to keep them on one thread (a threaded product of this size on a busy machine costs
+    milliseconds)."""
+    qq = np.atleast_2d(np.asarray(q, dtype=float))
+    B = reduced.basis
+    el = np.array([k != "rigid" for k in reduced.kind])
+    Bx, By, Br = (np.ascontiguousarray(B[c::3, el].T) for c in (0, 1, 2))
+    qe = np.ascontiguousarray(qq[:, el])
+    spin = qq[:, ~el] @ B[2::3, ~el].T  # the rigid pitch's nodal rotations (the same at every node)
+    rows = max(1, _ONE_THREAD // max(Bx.size, 1))
+    d2 = rot = 0.0
+    for k in range(0, len(qq), rows):
+        qk = qe[k:k + rows]
+        ux, uy = qk @ Bx, qk @ By
+        d2 = max(d2, float(np.max(ux * ux + uy * uy, initial=0.0)))
+        rot = max(rot, float(np.max(np.abs(qk @ Br + spin[k:k + rows]), initial=0.0)))
+    values: dict[str, float] = {"rotation": rot}
+    t = model.element_thickness
+    beams = t[t > 0] if t is not None else np.zeros(0)
+    if beams.size:
+        values["deflection_ratio"] = float(validity.deflection_ratio(math.sqrt(d2), float(np.min(beams))))
+    return values

@@ -516,7 +516,7 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
                    + (s2.impact_loss - s1.impact_loss) - (s2.projection_energy - s1.projection_energy))
     de = float(e2 - e1)
     e_res = (de - work + losses) / work if abs(work) > 0 else 0.0
-    flags = list(_flags(p, f, a, solver)) + list(deflection_flags(p, q_all))
+    flags = list(_flags(p, f, a, solver, q_all))
     if not steady:
         flags.append(Flag("not_steady", math.nan, math.nan,
                               "the step per cycle still changes between the two halves of the measured "
@@ -542,8 +542,10 @@ def _gait(p: Prepared, f: float, a: float, out: Any, solver: wk.MoreauJean, n_me
     )
 
 
-def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[Flag]:
-    """The walk held against its envelopes (data/validity/piezo.toml, frame.toml), and the stance."""
+def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean, q: np.ndarray) -> list[Flag]:
+    """The walk held against its envelopes (data/validity/piezo.toml, frame.toml), and the stance;
+    ``q`` the measured states (``deflection``: the stance's sag and the elastic stroke against small
+    deflection, checked in the one frame check with the time step's bounds)."""
     out: list[Flag] = []
     patch = p.robot.patch
     if patch is not None:
@@ -555,14 +557,14 @@ def _flags(p: Prepared, f: float, a: float, solver: wk.MoreauJean) -> list[Flag]
         out.append(Flag("stance_slips", math.nan, math.nan,
                         "under its own weight a foot needs more than its static friction to hold: the stance "
                         "starts where it has slipped to its friction limit (it creeps under any vibration)"))
-    steps: dict[str, float] = {}
+    values: dict[str, float] = deflection(p, q)
     if p.reduced.full_omega.size:
-        steps["mode_step"] = float(validity.step_ratio(np.max(p.reduced.full_omega), f, solver.steps_per_cycle))
+        values["mode_step"] = float(validity.step_ratio(np.max(p.reduced.full_omega), f, solver.steps_per_cycle))
     if p.robot.settings.contact == "compliant":
         G_nn = 1.0 / np.einsum("ij,ij->i", p.Wn, p.Wn)
         w_c = np.sqrt(p.robot.contact_stiffness / G_nn)
-        steps["contact_step"] = float(validity.step_ratio(np.max(w_c), f, solver.steps_per_cycle))
-    return out + list(validity.check("frame", steps))
+        values["contact_step"] = float(validity.step_ratio(np.max(w_c), f, solver.steps_per_cycle))
+    return out + list(validity.check("frame", values))
 
 
 def deflection(p: Prepared, q: np.ndarray) -> dict[str, float]:
