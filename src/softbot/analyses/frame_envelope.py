@@ -93,24 +93,25 @@ def walk_values(model: FrameModel, reduced: ReducedFrame, q: np.ndarray) -> dict
     """``deflection_ratio`` and ``rotation`` of the states ``q`` of a walk: those of
     ``deflection_values(model, elastic_motion(reduced, q))`` (the worst over the states), node-wise.
 
-    A batched walk checks each of its gaits, so this is kept to a few tens of microseconds: the
-    products are elastic coordinates times each node's x, y and rotation rows (the rigid pitch adds
-    the same rotation to every node, the rigid translations none), in row blocks small enough for
-    BLAS to keep them on one thread (a threaded product of this size on a busy machine costs
-    milliseconds)."""
-    qq = np.atleast_2d(np.asarray(q, dtype=float))
+    A batched walk checks each of its gaits, so this is kept to about a tenth of a millisecond: three
+    products of the states with the nodes' x, y rows (rigid columns zeroed) and rotation rows, in
+    row blocks small enough for BLAS to keep each on one thread (a threaded product of this size on a
+    busy machine costs milliseconds), squared and compared in place."""
+    qq = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
     B = reduced.basis
-    el = np.array([k != "rigid" for k in reduced.kind])
-    Bx, By, Br = (np.ascontiguousarray(B[c::3, el].T) for c in (0, 1, 2))
-    qe = np.ascontiguousarray(qq[:, el])
-    spin = qq[:, ~el] @ B[2::3, ~el].T  # the rigid pitch's nodal rotations (the same at every node)
+    rigid = np.array([k == "rigid" for k in reduced.kind])
+    Bx, By, Br = (np.array(B[c::3].T, order="C") for c in (0, 1, 2))
+    Bx[rigid], By[rigid] = 0.0, 0.0  # translations: elastic only; rotations: all (see elastic_motion)
     rows = max(1, _ONE_THREAD // max(Bx.size, 1))
     d2 = rot = 0.0
     for k in range(0, len(qq), rows):
-        qk = qe[k:k + rows]
-        ux, uy = qk @ Bx, qk @ By
-        d2 = max(d2, float(np.max(ux * ux + uy * uy, initial=0.0)))
-        rot = max(rot, float(np.max(np.abs(qk @ Br + spin[k:k + rows]), initial=0.0)))
+        qk = qq[k:k + rows]
+        ux, uy, ur = qk @ Bx, qk @ By, qk @ Br
+        ux *= ux
+        uy *= uy
+        ux += uy
+        d2 = max(d2, float(ux.max(initial=0.0)))
+        rot = max(rot, float(np.abs(ur, out=ur).max(initial=0.0)))
     values: dict[str, float] = {"rotation": rot}
     t = model.element_thickness
     beams = t[t > 0] if t is not None else np.zeros(0)
