@@ -193,5 +193,9 @@ def test_the_cli_carries_the_flag_in_json_table_and_range(crawler, cli, capsys):
     assert "flag deflection_not_small: deflection_ratio = " in capsys.readouterr().out
     assert cli([*base, "--freq", "2:3:1Hz", "--json"]) == 0
     assert "deflection_not_small" in {f["name"] for f in json.loads(capsys.readouterr().out)["flags"]}
+    assert cli([*base, "--freq", "2:3:1Hz"]) == 0  # the range's table: per frequency, and the reason once
+    text = capsys.readouterr().out
+    assert text.count("flag deflection_not_small: deflection_ratio = ") == 1
+    assert text.split("peak:")[0].count("deflection_not_small") == 2  # a flags column: both frequencies
     assert cli(["walk", str(CRAWLER), "--json"]) == 0  # its own drive: inside
     assert not {f["name"] for f in json.loads(capsys.readouterr().out)["flags"]} & set(DEFLECTION)

@@ -162,10 +162,11 @@ def _curve(args: argparse.Namespace, name: str, curve: Any) -> int:
         return 0
     out = curve.to_json()
     rows = [[f"{g.frequency_hz:.4g}", f"{1e3 * g.speed:.4g}", f"{1e6 * float(np.mean(g.step_mean)):.3g}", g.regime,
-             g.steady] for g in gaits]
-    print_table(["f [Hz]", "speed [mm/s]", "step [um]", "regime", "steady"], rows, title=f"walk: {name}")
+             g.steady, ", ".join(f.name for f in g.flags) or "-"] for g in gaits]
+    print_table(["f [Hz]", "speed [mm/s]", "step [um]", "regime", "steady", "flags"], rows, title=f"walk: {name}")
     print(f"peak: {out['peak']['speed_mm_s']:.4g} mm/s at {out['peak']['freq_hz']:.4g} Hz"
           + (" (at the end of the range)" if out["peak"]["at_edge"] else ""))
+    print_flags(curve.flags)  # each kind once, with the reason at its first frequency
     return 0
 
 
