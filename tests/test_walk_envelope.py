@@ -155,6 +155,10 @@ def test_a_drive_that_bends_the_legs_past_half_their_depth_is_flagged_where_the_
     u[0] = flag.value * float(np.min(crawler.robot.model.element_thickness))
     same = {f.name: f.reason for f in fe.deflection_flags(crawler.robot.model, u)}
     assert same["deflection_not_small"] == flag.reason
+    # and a sweep (which keeps outputs, not flag lists) records it as a yes/no output
+    from softbot.studies.walking import outputs_of
+
+    assert outputs_of(g_out)["deflection_not_small"] is True and outputs_of(g_in)["deflection_not_small"] is False
 
 
 def test_travelling_far_with_a_small_stroke_is_not_flagged(crawler, normal):

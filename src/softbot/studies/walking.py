@@ -32,6 +32,8 @@ def outputs_of(g: gait.Gait) -> dict[str, float | bool]:
         "jumping": g.jumping,
         "steady": g.steady,
         "above_coercive_field": any(f.name == "above_coercive_field" for f in g.flags),
+        # the frame's own small-deflection bound over the walk's motion (a sweep keeps no flag list)
+        "deflection_not_small": any(f.name == "deflection_not_small" for f in g.flags),
     }
 
 
