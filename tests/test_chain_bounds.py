@@ -135,3 +135,17 @@ def test_the_blocks_still_to_come_are_bounded_by_their_own_reach():
     assert float(one.length) <= float(three.length)  # ... and more load beyond bends it more
     assert float(one.length) > 0.9 * base
     assert 0 < float(one.bend) <= float(three.bend) < np.pi / 2
+
+
+def test_the_reviews_counterexamples_are_bounds_now():
+    """An adversarial review found two inputs the bound mishandled (neither reaches it from design_chain):
+    a negative tip load (it must count by its size) and a gravity vector that is not a unit vector (refused)."""
+    table = design_table(list(range(1, 85)))
+    g = angle_grid(table, 0.0)
+    idx, ph = np.array([[7, 61]]), np.array([[1.7837862039487336, 5.6402328520395]])  # designs 8, 62
+    r = solve_design_chains(table, idx, ph, 0.0, -0.05)
+    assert bool(r.ok[0])
+    lb = np.asarray(prefix_lower_bounds(table, g, idx, ph, -0.05, np.asarray(r.tip), 0))
+    assert lb[0, 0] <= 1e-12  # the target is the chain's own tip: error 0 (it was 1.53 mm)
+    with pytest.raises(ValueError, match="unit vector"):
+        prefix_lower_bounds(table, g, idx, ph, 0.05, np.asarray(r.tip), 0, gravity_dir=(0.0, 0.0, -3.0))

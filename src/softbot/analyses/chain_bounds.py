@@ -41,7 +41,12 @@ blocks and the tip load beyond it, each at the longest lever, so their centrelin
 their own reachable angles, not of any angle. What the bound does not use: the direction of gravity
 relative to the chain (only |lever across gravity|), and the signs of the torques.
 
-The bound is exact arithmetic on these inequalities; ``tests/test_chain_bounds.py`` checks each
+The bound is these inequalities evaluated in floating point, up to rounding and two assumptions that
+are checked numerically but not proven: U_int' is monotone between samples 2 mrad apart, and a certified
+angle (last Newton step < 3e-7 rad) is as good as the equilibrium it approximates; the measured slack of
+every ingredient is far larger (at least 0.7 mrad in angle, 17 µm in length, over 1.6 million certified
+chains of an adversarial review). Not covered: a tip force (only a tip weight), a gravity vector that is
+not a unit vector (refused). ``tests/test_chain_bounds.py`` checks each
 ingredient (|f'| ≤ ½, the arc-derivative bounds, the angle enclosure) and the bound itself against the
 errors of every completion of random prefixes.
 """
@@ -52,6 +57,7 @@ from functools import partial
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
 from softbot.analyses.chain_batch import DESIGN_SOLVER, BatchSolver, unloaded_angles
@@ -155,7 +161,10 @@ def rest_bounds(table: blk.BlockParams, grid: AngleGrid, n_rest: int, load: floa
         lo2, hi2 = enclose(grid, idx, qbar)
         lo, hi = jnp.maximum(lo, lo2), jnp.minimum(hi, hi2)
         length = jnp.max(_longest(lo, hi, table))
-    return RestBound(weight=w_max, length=length, bend=jnp.max(jnp.maximum(jnp.abs(lo), jnp.abs(hi))))
+    bend = jnp.max(jnp.maximum(jnp.abs(lo), jnp.abs(hi)))
+    # a block whose centreline could shorten through zero would point its chord backwards: no cone then
+    shortest = jnp.min(jnp.minimum(ch.centreline_length(lo, table), ch.centreline_length(hi, table)))
+    return RestBound(weight=w_max, length=length, bend=jnp.where(shortest > 0, bend, jnp.pi))
 
 
 def prefix_box(idx: Array, phi: Array, table: blk.BlockParams, grid: AngleGrid, load: Array, rest: RestBound,
@@ -213,7 +222,12 @@ def prefix_lower_bounds(table: blk.BlockParams, grid: AngleGrid, index: Array, p
                         sweeps: int = SWEEPS, batch_size: int = 1024) -> Array:
     """(P, T) lower bounds (m) on |tip − target| of every completion of each prefix (``index``, ``phi``
     (P, k)) by ``n_rest`` blocks from ``table`` whose batched solve certifies an equilibrium, with tip
-    weight ``load`` (N), at the voltage ``grid`` was sampled at. ``targets`` (T, 3) m."""
+    weight ``load`` (N, either sign), at the voltage ``grid`` was sampled at (with the same solver),
+    ``gravity_dir`` a unit vector and no tip force (a force is not covered). ``targets`` (T, 3) m."""
+    g = np.asarray(gravity_dir, dtype=float)
+    if abs(float(np.linalg.norm(g)) - 1.0) > 1e-12:
+        # the solver weighs with |gravity_dir| g; the bound's levers across gravity need its direction
+        raise ValueError(f"gravity_dir must be a unit vector, got {tuple(g)}")
     rest = rest_bounds(table, grid, n_rest, load, sweeps)
     n = len(index)
     if n == 0:
