@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 
 import jax.numpy as jnp
 import numpy as np
@@ -206,3 +207,24 @@ def test_closed_form_kinematic_derivatives_equal_autodiff(m):
     for a, b in zip(ch.energy_derivatives_closed(th, 1500.0, 0.03, F, c),
                     ch.energy_derivatives(th, 1500.0, 0.03, F, c), strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-16)
+
+
+def test_a_large_batch_solved_from_several_threads_equals_one_thread(monkeypatch):
+    """solve_design_chains splits a large CPU batch over threads: every chain's numbers are its own, bit
+    for bit, whatever part of the batch it was solved in (and a batch not a multiple of the parts)."""
+    import softbot.analyses.equilibrium as eq
+
+    table = design_table(IDS)
+    rng = np.random.default_rng(4)
+    n = eq.THREADED_MIN * 64 + 37
+    index = rng.integers(0, len(IDS), (n, 3))
+    phi = rng.choice([0.0, np.pi / 2], (n, 3))
+    assert eq.cpu_threads(n, 64) == (os.cpu_count() or 1)  # (this machine: a CPU)
+    monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 3)
+    split = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
+    monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 1)
+    one = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
+    for a, b in zip((split.theta, split.tip, split.tip_axis, split.ok), (one.theta, one.tip, one.tip_axis, one.ok),
+                    strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert np.asarray(one.ok).mean() > 0.9

@@ -16,6 +16,9 @@ centroids, tip weight and tip force): nothing is decoupled or approximated. What
 * the start is each design's own unloaded equilibrium (θ minimising its internal energy alone), solved
   once per design and gathered: weights then only correct it, and 4 Newton steps certify almost every
   chain (``DESIGN_SOLVER``);
+* a large batch is split into equal parts solved from one Python thread per core
+  (``equilibrium.threaded``): one XLA map runs on one core, two run side by side (1.7x on 2 cores),
+  and every chain's numbers are its own, bit for bit, whichever part it was in;
 * the m × m Newton systems are solved by an unrolled LDLᵀ elimination written over the batch (LAPACK's
   batched solve and ``eigvalsh`` on tiny matrices cost more than the energy itself); its pivots are
   the positive-definiteness test: H is positive definite iff every pivot is > 0 (Sylvester), which is
@@ -36,7 +39,7 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
-from softbot.analyses.equilibrium import FixedNewton, batched, bucket, pad_rows
+from softbot.analyses.equilibrium import FixedNewton, batched, threaded
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.pytree import pytree_dataclass
@@ -148,11 +151,9 @@ def solve_design_chains(
     f = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
     v = jnp.asarray(voltage, dtype=float)
     th0 = unloaded_angles(table, v)
-    n = len(index)
-    rows = bucket(n, batch_size) if pad and n else n
-    r = _solve(table, th0, pad_rows(index, rows), pad_rows(jnp.asarray(phi, dtype=float), rows), v,
-               jnp.asarray(load, dtype=float), f, jnp.asarray(gravity_dir, dtype=float), solver, batch_size)
-    return r if rows == n else jax.tree_util.tree_map(lambda a: a[:n], r)
+    rest = (v, jnp.asarray(load, dtype=float), f, jnp.asarray(gravity_dir, dtype=float), solver, batch_size)
+    return threaded(lambda idx, ph: _solve(table, th0, idx, ph, *rest), (index, jnp.asarray(phi, dtype=float)),
+                    batch_size, pad)
 
 
 @partial(jax.jit, static_argnames=("solver", "batch_size"))

@@ -61,7 +61,7 @@ import numpy as np
 from jax import Array
 
 from softbot.analyses.chain_batch import DESIGN_SOLVER, BatchSolver, unloaded_angles
-from softbot.analyses.equilibrium import batched, bucket, pad_rows
+from softbot.analyses.equilibrium import batched, threaded
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models.kinematics import chain_points, rot_zy
@@ -232,11 +232,11 @@ def prefix_lower_bounds(table: blk.BlockParams, grid: AngleGrid, index: Array, p
     n = len(index)
     if n == 0:
         return jnp.zeros((0, len(targets)))
-    rows = bucket(n, batch_size)  # callers' sizes vary level to level: a few compiles, not one per size
-    lb = _bounds(table, grid, pad_rows(index, rows), pad_rows(jnp.asarray(phi, dtype=float), rows),
-                 jnp.asarray(load, dtype=float), jnp.asarray(targets, dtype=float), rest,
-                 jnp.asarray(gravity_dir, dtype=float), n_rest, sweeps, batch_size)
-    return lb[:n]
+    args = (jnp.asarray(load, dtype=float), jnp.asarray(targets, dtype=float), rest,
+            jnp.asarray(gravity_dir, dtype=float), n_rest, sweeps, batch_size)
+    # callers' sizes vary level to level (pad: a few compiles, not one per size); large ones on every core
+    return threaded(lambda idx, ph: _bounds(table, grid, idx, ph, *args),
+                    (jnp.asarray(index), jnp.asarray(phi, dtype=float)), batch_size, pad=True)
 
 
 def cone_distance(q: Array, axis: Array, half_angle: Array, reach: Array) -> Array:

@@ -22,7 +22,9 @@ definite), ``iterations``, ``step`` (size of the last Newton step) and ``min_eig
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any
@@ -275,6 +277,40 @@ def pad_rows(x: Any, n: int) -> Any:
     """``x`` (leading axis ≥ 1) padded to ``n`` rows by repeating its first row."""
     x = jnp.asarray(x)
     return x if x.shape[0] == n else jnp.concatenate([x, jnp.repeat(x[:1], n - x.shape[0], axis=0)])
+
+
+THREADED_MIN = 16  # batches: below this many a batch is solved from one thread (the split costs more)
+
+
+def cpu_threads(n: int, batch_size: int) -> int:
+    """How many threads to solve ``n`` rows from: this machine's cores, on a CPU device and a large batch."""
+    if n < THREADED_MIN * batch_size:
+        return 1
+    try:
+        device = getattr(jax.config, "jax_default_device", None) or jax.devices()[0]
+    except RuntimeError:
+        return 1
+    return max(1, os.cpu_count() or 1) if getattr(device, "platform", str(device)) == "cpu" else 1
+
+
+def threaded(call: Callable[..., Any], arrays: tuple[Any, ...], batch_size: int = 1024, pad: bool = False) -> Any:
+    """``call(*arrays)`` for a jitted batched ``call`` whose rows are independent, its outputs' leading axis
+    the rows'. On a CPU one XLA map runs on one core: equal parts of the rows dispatched from as many Python
+    threads run side by side (1.7x on 2 cores); every row's numbers are its own, bit for bit. ``pad``: the
+    rows (of each part) rounded up to one of a few sizes (``bucket``), for callers whose row count
+    changes from call to call (each size is a compile)."""
+    n = len(arrays[0])
+    parts = cpu_threads(n, batch_size)
+    size = -(-n // parts) if n else 0
+    rows = bucket(size, batch_size) if pad and size else size
+    chunks = [tuple(pad_rows(a[s:s + size], rows) for a in arrays) for s in range(0, n, size)] if n else [arrays]
+    if len(chunks) == 1:
+        out = call(*chunks[0])
+    else:
+        with ThreadPoolExecutor(len(chunks)) as pool:
+            outs = list(pool.map(lambda c: jax.block_until_ready(call(*c)), chunks))
+        out = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a), *outs)
+    return out if len(chunks) * rows == n or not n else jax.tree_util.tree_map(lambda a: a[:n], out)
 
 
 @partial(jax.jit, static_argnames=("fn", "batch_size"))
