@@ -7,7 +7,6 @@ thickness makes a point fail (its reason is recorded)."""
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -20,6 +19,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
+from dask_kill import kill_one_busy_worker  # noqa: E402
 from softbot.interfaces import writers  # noqa: E402
 from softbot.interfaces.dask_sweep import DaskExecutor, cluster  # noqa: E402
 from softbot.interfaces.sweep_store import SweepStore  # noqa: E402
@@ -80,17 +80,7 @@ def test_a_killed_worker_loses_no_point(executor: DaskExecutor, tmp_path: Path) 
     ref = sw.run_sweep(doc, _axes(doc), chunk=2, outputs=ev)
     writers.write_netcdf(ref, tmp_path / "ref.nc")
 
-    client = executor.client
-    pids = client.run(os.getpid)  # {worker address: its process}, started by this test's cluster
-    workers = sorted(pids)
-    killed: list[str] = []
-
-    def kill_one_once(done: int, total: int) -> None:  # as the first chunk arrives, others are running
-        if not killed:
-            processing = client.processing()
-            victim = next((w for w in workers if processing.get(w)), workers[0])
-            os.kill(pids[victim], signal.SIGKILL)
-            killed.append(victim)
+    kill_one_once, killed, _ = kill_one_busy_worker(executor.client)
 
     store = SweepStore.open(tmp_path / "out.nc", {"test": "killed worker"}, resume=False)
     got = sw.run_sweep(doc, _axes(doc), chunk=2, outputs=ev, executor=executor, store=store,

@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -22,6 +21,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
+from dask_kill import kill_one_busy_worker  # noqa: E402
 from softbot.components.dea_block import G  # noqa: E402
 from softbot.interfaces import writers  # noqa: E402
 from softbot.interfaces.dask_sweep import DaskExecutor, cluster  # noqa: E402
@@ -67,19 +67,7 @@ def test_a_killed_worker_loses_no_design(executor: DaskExecutor, tmp_path: Path)
     # chunks of 6: a shape the workers have not compiled yet, so chunks are still running at the kill
     ref = chunked_table(VOLTS, LOADS, chunk=6)
     writers.write_table_csv(ref, tmp_path / "ref.csv")
-    client = executor.client
-    pids = client.run(os.getpid)  # {worker address: its process}, started by this test's cluster
-    workers = sorted(pids)
-    killed: list[str] = []
-    busy: list[bool] = []
-
-    def kill_one_once(done: int, total: int) -> None:  # as the first chunk arrives, others are running
-        if not killed:
-            processing = client.processing()
-            victim = next((w for w in workers if processing.get(w)), workers[0])
-            os.kill(pids[victim], signal.SIGKILL)
-            killed.append(victim)
-            busy.append(bool(processing.get(victim)))
+    kill_one_once, killed, busy = kill_one_busy_worker(executor.client)
 
     store = SweepStore.open(tmp_path / "out.csv", {"test": "killed worker"}, resume=False)
     got = chunked_table(VOLTS, LOADS, chunk=6, executor=executor, store=store, progress=kill_one_once)
