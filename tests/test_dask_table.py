@@ -21,7 +21,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from dask_kill import kill_one_busy_worker  # noqa: E402
+from interrupting import kill_one_busy_worker  # noqa: E402
 from softbot.components.dea_block import G  # noqa: E402
 from softbot.interfaces import writers  # noqa: E402
 from softbot.interfaces.dask_sweep import DaskExecutor, cluster  # noqa: E402

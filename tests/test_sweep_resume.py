@@ -6,10 +6,11 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+
+from interrupting import wait_for_files
 
 ROBOT = Path(__file__).resolve().parents[1] / "examples" / "bristle_robot.toml"
 N = 6  # payload 0..5 g: each point a modal analysis and a walk (about a second each)
@@ -28,14 +29,7 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
     out = tmp_path / "out.csv"
     parts = tmp_path / "out.csv.parts"
     proc = subprocess.Popen(_cmd(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.monotonic()
-    while not list(parts.glob("chunk-*.nc")):
-        if proc.poll() is not None:
-            pytest.fail("the sweep ended before it could be interrupted")
-        if time.monotonic() - t0 > 600:
-            proc.kill()
-            pytest.fail("no chunk was kept in 10 minutes")
-        time.sleep(0.05)
+    wait_for_files(proc, parts, "chunk-*.nc", 1, "sweep")
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not out.exists(), "a killed sweep wrote its output"

@@ -7,10 +7,11 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+
+from interrupting import wait_for_files
 
 N, CHUNK, STOP = 84, 12, 2  # the 84 designs in chunks of 12; the killed run is held after 2 chunks
 GRID = ["--voltage", "0:4:1kV", "--load", "0,3g"]
@@ -41,17 +42,6 @@ def _cmd(out: Path, hold_after: int = 10**6, *extra: str, chunk: int = CHUNK) ->
             "--json", *extra]
 
 
-def _wait_for_chunks(proc: subprocess.Popen[bytes], parts: Path, count: int) -> None:
-    t0 = time.monotonic()
-    while len(list(parts.glob("chunk-*.nc"))) < count:
-        if proc.poll() is not None:
-            pytest.fail("the table ended before it could be interrupted")
-        if time.monotonic() - t0 > 300:
-            proc.kill()
-            pytest.fail(f"{count} chunks were not kept in 5 minutes")
-        time.sleep(0.05)
-
-
 def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path) -> None:
     ref = tmp_path / "ref.csv"
     done = subprocess.run(_cmd(ref), capture_output=True, text=True, timeout=600)
@@ -61,7 +51,7 @@ def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
 
     out, parts = tmp_path / "out.csv", tmp_path / "out.csv.parts"
     proc = subprocess.Popen(_cmd(out, STOP), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _wait_for_chunks(proc, parts, STOP)
+    wait_for_files(proc, parts, "chunk-*.nc", STOP, "table", timeout=300)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not out.exists(), "a killed table wrote its output"
@@ -86,7 +76,7 @@ def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
 def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path: Path) -> None:
     out, parts = tmp_path / "t.nc", tmp_path / "t.nc.parts"
     proc = subprocess.Popen(_cmd(out, 1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    _wait_for_chunks(proc, parts, 1)
+    wait_for_files(proc, parts, "chunk-*.nc", 1, "table", timeout=300)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130

@@ -14,13 +14,14 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+
+from interrupting import wait_for_files
 
 pytest.importorskip("zarr")
 
@@ -242,14 +243,7 @@ def test_a_killed_zarr_sweep_resumes_to_the_uninterrupted_store(tmp_path: Path,
     out = tmp_path / "out.zarr"
     marks = out / MARKS
     proc = subprocess.Popen(_cmd(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
-    t0 = time.monotonic()
-    while not list(marks.glob("chunk-*.json")):
-        if proc.poll() is not None:
-            pytest.fail("the sweep ended before it could be interrupted")
-        if time.monotonic() - t0 > 600:
-            proc.kill()
-            pytest.fail("no chunk was marked in 10 minutes")
-        time.sleep(0.02)
+    wait_for_files(proc, marks, "chunk-*.json", 1, "sweep")
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     kept = sum(len(json.loads(p.read_text())) for p in marks.glob("chunk-*.json"))

@@ -42,6 +42,7 @@ from jax import Array
 from softbot.analyses.equilibrium import FixedNewton, batched, threaded
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
+from softbot.models.kinematics import end_axis
 from softbot.pytree import pytree_dataclass
 
 
@@ -164,9 +165,7 @@ def _solve(table: blk.BlockParams, th0: Array, index: Array, phi: Array, voltage
         chain = ch.Chain(blocks=blocks, phi=ph, gravity_dir=gdir, base_rotation=jnp.eye(3))
         x, step, piv = coupled_equilibrium(chain, th0[idx], voltage, load, force, solver)
         tips, _, R = ch.points(x, chain)
-        # the tip's axis: the last block's frame turned by its own bend (Eq. 32)
-        axis = R[-1] @ jnp.array([jnp.cos(ph[-1]) * jnp.sin(x[-1]), jnp.sin(ph[-1]) * jnp.sin(x[-1]),
-                                  jnp.cos(x[-1])])
+        axis = end_axis(R[-1], ph[-1], x[-1])
         ok = (step < solver.xtol) & (piv > 1e-12) & jnp.all(jnp.isfinite(x))
         return x, tips[-1], axis, ok
 

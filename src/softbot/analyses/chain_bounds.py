@@ -64,7 +64,7 @@ from softbot.analyses.chain_batch import DESIGN_SOLVER, BatchSolver, unloaded_an
 from softbot.analyses.equilibrium import batched, threaded
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
-from softbot.models.kinematics import chain_points, rot_zy
+from softbot.models.kinematics import chain_points, end_axis
 from softbot.pytree import pytree_dataclass
 
 GRID_POINTS = 2001  # samples of U_int' over the reachable range (about 2 mrad apart for ±2 rad)
@@ -262,7 +262,7 @@ def _bounds(table: blk.BlockParams, grid: AngleGrid, index: Array, phi: Array, l
         p = jax.tree_util.tree_map(lambda a: a[idx], table)
         c = 0.5 * (lo + hi)
         tips, _, R = chain_points(c, ph, ch.centreline_length(c, p), jnp.eye(3))
-        axis = (R[-1] @ rot_zy(ph[-1], c[-1]))[:, 2]  # the next block's base axis
+        axis = end_axis(R[-1], ph[-1], c[-1])  # the next block's base axis
         # the blocks to come: chords of length ≤ rest.length, the l-th within (l − ½) bend of that axis,
         # which is itself within Σ|θ − θ_c| of the centre's (rotations compose: their angles add)
         half = (n_rest - 0.5) * rest.bend + jnp.sum(0.5 * (hi - lo)) if n_rest else jnp.asarray(0.0)

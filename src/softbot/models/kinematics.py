@@ -57,6 +57,12 @@ def rot_zy(phi: Array, theta: Array) -> Array:
     return m.reshape(jnp.shape(st) + (3, 3))
 
 
+def end_axis(R_last: Array, phi: Array, theta: Array) -> Array:
+    """The unit axis at the end of the last block (the base axis a next block would start along): its
+    base frame ``R_last`` turned by its own Rz(φ) Ry(θ) (Eq. 32), applied to e_z."""
+    return R_last @ jnp.stack([jnp.cos(phi) * jnp.sin(theta), jnp.sin(phi) * jnp.sin(theta), jnp.cos(theta)])
+
+
 def chain_points(
     theta: Array, phi: Array, length: Array, base_rotation: Array | None = None
 ) -> tuple[Array, Array, Array]:

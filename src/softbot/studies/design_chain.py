@@ -52,6 +52,7 @@ from softbot.analyses.chain_bounds import angle_grid, prefix_lower_bounds
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models.designs import DESIGN_D, DESIGN_L, DESIGN_LAMBDA1, design
+from softbot.models.kinematics import end_axis
 from softbot.results import Flag, dataset_attrs, header, json_ready
 from softbot.robotfile.block_inputs import check_values
 from softbot.studies.chain_outputs import path_to
@@ -191,6 +192,15 @@ class _Space:
     grid: np.ndarray  # voltages for free-voltage targets
     dir_scale: float
 
+    def voltages(self, t: TipTarget) -> np.ndarray:
+        """The voltages a chain is solved at for target ``t``: its own, or the grid for a free one."""
+        return self.grid if t.voltage is None else np.array([t.voltage])
+
+    @property
+    def per_chain(self) -> int:
+        """Equilibria solved per chain: one per target and voltage tried."""
+        return sum(len(self.voltages(t)) for t in self.targets)
+
 
 def _evaluate(table: blk.BlockParams, sp: _Space, index: np.ndarray, phi: np.ndarray,
               batch_size: int, pad: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -198,7 +208,7 @@ def _evaluate(table: blk.BlockParams, sp: _Space, index: np.ndarray, phi: np.nda
     total = np.zeros(len(index))
     volts = np.zeros((len(index), len(sp.targets)))
     for j, t in enumerate(sp.targets):
-        grid = sp.grid if t.voltage is None else np.array([t.voltage])
+        grid = sp.voltages(t)
         best = np.full(len(index), np.inf)
         for v in grid:
             r = solve_design_chains(table, index, phi, float(v), t.load, batch_size=batch_size, pad=pad)
@@ -261,7 +271,7 @@ class _Bounds:
         n_rest = self.m - idx.shape[1]
         for t in self.sp.targets:
             best = np.full(len(idx), np.inf)
-            for v in (self.sp.grid if t.voltage is None else np.array([t.voltage])):
+            for v in self.sp.voltages(t):
                 if float(v) not in self.grids:
                     self.grids[float(v)] = angle_grid(self.table, float(v))
                 lb = prefix_lower_bounds(self.table, self.grids[float(v)], idx, ph, t.load, t.position[None, :],
@@ -271,11 +281,11 @@ class _Bounds:
         return lb2
 
 
-def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
+def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int, bounds: _Bounds,
           batch_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, float, int]:
     """Beam search over prefixes, ranked by a lumped-weight estimate; returns the kept chains, the
     chain equilibria solved, the smallest rigorous bound (RMS, m) of a pruned prefix and the number pruned."""
-    volts_all = [sp.grid if t.voltage is None else np.array([t.voltage]) for t in sp.targets]
+    volts_all = [sp.voltages(t) for t in sp.targets]
     # unloaded angles and centreline lengths of every candidate at every voltage any target uses
     vset = np.unique(np.concatenate(volts_all))
     th0 = {float(v): np.asarray(unloaded_angles(table, jnp.asarray(float(v)))) for v in vset}
@@ -283,7 +293,6 @@ def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
     reach = max(reach, float(np.max(np.asarray(table.L + 2 * table.L_rigid))))
     mass = float(np.max(np.asarray(table.block_mass)))
     chord = float(np.median(np.asarray(table.L + 2 * table.L_rigid)))
-    bounds = _Bounds(table, sp, m, batch_size)
     prefixes_i = np.zeros((1, 0), dtype=np.int64)
     prefixes_p = np.zeros((1, 0))
     pruned = np.inf
@@ -293,7 +302,7 @@ def _beam(table: blk.BlockParams, sp: _Space, m: int, keep: int, beam: int,
         idx, ph = _expand(prefixes_i, prefixes_p, sp, j)
         if j == m - 1:
             err2, volts = _evaluate(table, sp, idx, ph, batch_size)
-            evaluated += len(idx) * sum(len(v) for v in volts_all)
+            evaluated += len(idx) * sp.per_chain
             top = _top(err2, keep)
             return idx[top], ph[top], volts[top], err2[top], evaluated, pruned, n_pruned
         # the ranking (not a bound): the prefix's equilibrium with the blocks to come lumped as a weight at
@@ -338,11 +347,10 @@ class Certificate:
     stopped_at: int | None  # the level (blocks) at which more than max_nodes prefixes survived
 
 
-def _certify(table: blk.BlockParams, sp: _Space, m: int, best2: float, keep: int, max_nodes: int,
+def _certify(table: blk.BlockParams, sp: _Space, m: int, best2: float, keep: int, max_nodes: int, bounds: _Bounds,
              batch_size: int) -> tuple[Certificate, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """Branch and bound with the incumbent ``best2`` (summed squared errors); returns the certificate and
     the best chains it solved (which may beat the beam's)."""
-    bounds = _Bounds(table, sp, m, batch_size)
     T = len(sp.targets)
     prefixes_i = np.zeros((1, 0), dtype=np.int64)
     prefixes_p = np.zeros((1, 0))
@@ -352,7 +360,7 @@ def _certify(table: blk.BlockParams, sp: _Space, m: int, best2: float, keep: int
         idx, ph = _expand(prefixes_i, prefixes_p, sp, j)
         if j == m - 1:
             err2, volts = _evaluate(table, sp, idx, ph, batch_size, pad=True)
-            solved = len(idx) * sum(len(sp.grid) if t.voltage is None else 1 for t in sp.targets)
+            solved = len(idx) * sp.per_chain
             top = _top(err2, keep)
             low = min(best2, float(np.min(err2))) if len(err2) else best2
             return (Certificate(True, math.sqrt(low / T), nodes, solved, None),
@@ -376,9 +384,7 @@ def _chain_of(blocks: list[dict[str, float]], phi: np.ndarray) -> ch.Chain:
 
 def _tip_and_axis(theta: jax.Array, chain: ch.Chain) -> jax.Array:
     tips, _, R = ch.points(theta, chain)
-    t, p = theta[-1], chain.phi[-1]
-    axis = R[-1] @ jnp.array([jnp.cos(p) * jnp.sin(t), jnp.sin(p) * jnp.sin(t), jnp.cos(t)])
-    return jnp.concatenate([tips[-1], axis])
+    return jnp.concatenate([tips[-1], end_axis(R[-1], chain.phi[-1], theta[-1])])
 
 
 _NAMES = ("D", "L", "lambda1")
@@ -540,7 +546,7 @@ def design_chain(
     sp = _Space(ids=ids, phis=phis, targets=targets, grid=np.asarray(grid, dtype=float), dir_scale=dir_scale)
     table = design_table(ids)
     space = math.prod(len(ids) * len(p) for p in phis)
-    per_chain = sum(len(sp.grid) if t.voltage is None else 1 for t in targets)
+    per_chain = sp.per_chain
     keep = max(3 * top_k, top_k + 5)  # spares: some may be dropped at verification or refined apart
     bound: float | None
     n_pruned = 0
@@ -549,10 +555,11 @@ def design_chain(
         index, phi, volts, err2, _ = _exhaustive(table, sp, m, keep, batch_size)
         evaluated, search, bound = space * per_chain, "exhaustive", None
     else:
-        index, phi, volts, err2, evaluated, pb, n_pruned = _beam(table, sp, m, keep, beam, batch_size)
+        bounds = _Bounds(table, sp, m, batch_size)  # the beam's and the branch and bound's: angle samples once
+        index, phi, volts, err2, evaluated, pb, n_pruned = _beam(table, sp, m, keep, beam, bounds, batch_size)
         search, bound = "beam", (None if not np.isfinite(pb) else pb)
         if prove and n_pruned and len(err2) and bound is not None and bound < math.sqrt(err2[0] / len(targets)):
-            certificate, found = _certify(table, sp, m, float(err2[0]), keep, max_nodes, batch_size)
+            certificate, found = _certify(table, sp, m, float(err2[0]), keep, max_nodes, bounds, batch_size)
             evaluated += certificate.solved
             bound = certificate.bound
             index, phi, volts, err2 = _merge((index, phi, volts, err2), found, keep)
