@@ -246,10 +246,17 @@ def check_request(meas: Measurements, names: list[str], fixed: dict[str, float] 
     if np.any(~np.isfinite(start)) or np.any(start == 0):
         bad = [k for k, s in zip(names, start, strict=True) if not np.isfinite(s) or s == 0]
         raise InputError("--fit", f"{', '.join(bad)} has no non-zero starting value; give one with --set")
-    blocks, first, _ = meas.row_blocks({**fixed, **dict(zip(names, start.tolist(), strict=True))})
-    for i in np.argsort(first):  # the first offending row is the one named
-        check_values(blocks[i], where=f"{meas.source}: row {int(first[i]) + 2}, ")
+    _check_rows(meas, {**fixed, **dict(zip(names, start.tolist(), strict=True))})
     return start, fixed
+
+
+def _check_rows(meas: Measurements, params: dict[str, float]) -> tuple[list[dict[str, float]], np.ndarray]:
+    """Each distinct row block over ``params`` refused as ``softbot block`` refuses its inputs, the first
+    offending row named (``DATA: row i, NAME``); returns the blocks and, per row, its block's index."""
+    blocks, first, inverse = meas.row_blocks(params)
+    for i in np.argsort(first):
+        check_values(blocks[i], where=f"{meas.source}: row {int(first[i]) + 2}, ")
+    return blocks, inverse
 
 
 # the block parameters each envelope quantity of a block is computed from (robotfile.block_inputs)
@@ -272,15 +279,13 @@ def envelope_flags(meas: Measurements, fixed: dict[str, float], fitted: dict[str
                 "niti_strain": validity.niti_bending_strain(meas.D, meas.theta, meas.L)}  # of the measured angles
     for f in validity.check("blocks", measured):
         flags.append(_rows_flag(f, meas, measured[_quantity(f)], "measured "))
-    blocks, first, inverse = meas.row_blocks({**fixed, **fitted})
     try:
-        for i in np.argsort(first):
-            check_values(blocks[i], where=f"{meas.source}: row {int(first[i]) + 2}, ")
+        blocks, inverse = _check_rows(meas, {**fixed, **fitted})
     except InputError as exc:
         name = exc.field.rsplit(", ", 1)[-1]
         flags.append(Flag("fitted_impossible", float(fitted.get(name, math.nan)), math.nan,
                           f"the fitted parameters describe no real block{at}: {exc.field}: {exc.message}"))
-        blocks, first, inverse = meas.row_blocks(fixed)  # the geometry at the parameters held
+        blocks, _, inverse = meas.row_blocks(fixed)  # the geometry at the parameters held
         fitted = {}
     inputs = [envelope_inputs(b) for b in blocks]
     # cap_bore is only the limit of an impossible bound, checked per block by check_values above
