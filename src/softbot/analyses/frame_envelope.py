@@ -28,13 +28,18 @@ def deflection_values(model: FrameModel, u: np.ndarray) -> dict[str, float]:
     """The checked quantities of a displacement ``u`` (all DOFs: x, y, rotation per node), or of a
     stack of them (``(n_t, n_dof)``: the worst over all): ``rotation`` [rad], and
     ``deflection_ratio`` where the frame has beams (rigid links have no depth)."""
+    u3 = np.asarray(u, dtype=float).reshape(-1, 3)
+    return _values(model, float(np.max(np.hypot(u3[:, 0], u3[:, 1]), initial=0.0)),
+                   float(np.max(np.abs(u3[:, 2]), initial=0.0)))
+
+
+def _values(model: FrameModel, displacement: float, rotation: float) -> dict[str, float]:
+    """The checked quantities of the largest nodal displacement (m) and rotation (rad)."""
     t = model.element_thickness
     beams = t[t > 0] if t is not None else np.zeros(0)
-    u3 = np.asarray(u, dtype=float).reshape(-1, 3)
-    values: dict[str, float] = {"rotation": float(np.max(np.abs(u3[:, 2]), initial=0.0))}
+    values: dict[str, float] = {"rotation": rotation}
     if beams.size:
-        values["deflection_ratio"] = float(validity.deflection_ratio(
-            np.max(np.hypot(u3[:, 0], u3[:, 1]), initial=0.0), float(np.min(beams))))
+        values["deflection_ratio"] = float(validity.deflection_ratio(displacement, float(np.min(beams))))
     return values
 
 
@@ -112,9 +117,4 @@ def walk_values(model: FrameModel, reduced: ReducedFrame, q: np.ndarray) -> dict
         ux += uy
         d2 = max(d2, float(ux.max(initial=0.0)))
         rot = max(rot, float(np.abs(ur, out=ur).max(initial=0.0)))
-    values: dict[str, float] = {"rotation": rot}
-    t = model.element_thickness
-    beams = t[t > 0] if t is not None else np.zeros(0)
-    if beams.size:
-        values["deflection_ratio"] = float(validity.deflection_ratio(math.sqrt(d2), float(np.min(beams))))
-    return values
+    return _values(model, math.sqrt(d2), rot)
