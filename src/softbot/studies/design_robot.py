@@ -189,6 +189,8 @@ class DesignResult:
 
 def exploration_axes(doc: dict[str, Any], free: list[Free], choices: list[Axis], samples: int = SAMPLES) -> list[Axis]:
     """The axes of the exploration grid: ``samples`` values across each free range, then the choices."""
+    if samples < 2:
+        raise InputError("--samples", f"must be at least 2, got {samples}")
     axes = [si_axis(doc, f.path, np.linspace(f.lo, f.hi, samples), f.unit or "dimensionless")
             if f.si_unit else _plain_axis(f, samples) for f in free]
     return [Axis(f.name, a.path, a.values, a.unit, a.texts) for f, a in zip(free, axes, strict=True)] + list(choices)
@@ -209,8 +211,6 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
     paths = [f.path for f in free] + [c.path for c in choices] + ([peak.path] if peak is not None else [])
     if len(set(paths)) != len(paths):
         raise InputError("--free", "the same field is free or chosen twice")
-    if samples < 2:
-        raise InputError("--samples", f"must be at least 2, got {samples}")
     if starts < 1:
         raise InputError("--starts", f"must be at least 1, got {starts}")
     sign = -1.0 if maximize else 1.0

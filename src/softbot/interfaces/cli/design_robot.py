@@ -80,8 +80,6 @@ def run(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise InputError(exc.field.replace("--over", "--peak-over"), exc.message) from None
     bar = progress_bar("exploring")
-    if args.samples < 2:
-        raise InputError("--samples", f"must be at least 2, got {args.samples}")
     spec = {"command": "design", "robot": doc, "free": args.free, "choose": args.choose, "samples": args.samples,
             "peak_over": args.peak_over, "peak_of": args.peak_of}
     axes = dr.exploration_axes(doc, free, choices, args.samples)
