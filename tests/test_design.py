@@ -8,6 +8,7 @@ import io
 import json
 import os
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -219,7 +220,8 @@ def test_a_large_batch_solved_from_several_threads_equals_one_thread(monkeypatch
     n = eq.THREADED_MIN * 64 + 37
     index = rng.integers(0, len(IDS), (n, 3))
     phi = rng.choice([0.0, np.pi / 2], (n, 3))
-    assert eq.cpu_threads(n, 64) == (os.cpu_count() or 1)  # (this machine: a CPU)
+    on_cpu = jax.devices()[0].platform == "cpu"
+    assert eq.cpu_threads(n, 64) == ((os.cpu_count() or 1) if on_cpu else 1)  # one thread per core, on a CPU
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 3)
     split = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 1)
