@@ -96,6 +96,27 @@ def test_flags_come_with_the_answer_past_breakdown_and_outside_validity(client):
     assert f["value"] == pytest.approx(4e3, rel=1e-12) and f["value"] > f["limit"] and f["reason"]
 
 
+def test_flags_come_with_the_unit_the_cli_shows_them_in(client, capsys):
+    """The answer's flags stay SI (as --json has them); the view names each one's display unit and factor,
+    those of the CLI's flag line (135 V/um against 80 V/um, not 135000000 against 80000000)."""
+    from softbot.results import Flag
+    from softbot.validity import short_line
+
+    body = client.post("/api/chain", json={"ids": "63,35,4", "voltage": "3.5kV"}).json()
+    flags = {f["name"]: f for f in body["answer"]["flags"]}
+    units = body["view"]["flag_units"]
+    assert units["above_breakdown"] == {"unit": "V/µm", "factor": 1e-6}  # the film's breakdown field
+    assert units["voltage_above_calibrated"] == {"unit": "kV", "factor": 1e-3}  # the file's limit is "2.8 kV"
+    for name, u in units.items():
+        f = flags[name]
+        line = short_line(Flag(name, f["value"], f["limit"], f["reason"])).replace("um", "µm")
+        assert f"{f['value'] * u['factor']:.4g} {u['unit']}" in line
+        assert f"{f['limit'] * u['factor']:.4g} {u['unit']}" in line
+    assert flags["above_breakdown"]["limit"] == pytest.approx(80e6, rel=1e-12)  # SI in the answer
+    # a flag no envelope file defines (a count) has no unit to be shown in
+    assert answers.flag_units({"flags": [{"name": "peak_at_edge", "value": 3.0, "limit": 0.0, "reason": ""}]}) == {}
+
+
 @pytest.mark.parametrize(("fields", "argv"), [
     ({"ids": "63,x"}, ["chain", "--ids", "63,x"]),
     ({"ids": "63,35", "load": "-3kg"}, ["chain", "--ids", "63,35", "--load=-3kg"]),

@@ -123,6 +123,14 @@ def test_chain_page_shows_the_cli_numbers_and_flags(page, server, capsys):
     assert {"above_breakdown", "voltage_above_calibrated"} <= set(listed)
     assert page.locator("#per-block [data-flag=above_breakdown]").count() >= 1
     assert page.locator("#voltage-flags [data-flag=voltage_above_calibrated]").count() == 1
+    # each flag's numbers in the unit the CLI's flag line uses, not SI: 3.5 kV against 2.8 kV, V/µm for a field
+    a = page.evaluate("window.lastAnswer")
+    bd = next(f for f in a["flags"] if f["name"] == "above_breakdown")
+    assert page.locator("#voltage-flags [data-flag=voltage_above_calibrated]").inner_text() == \
+        "⚑ voltage_above_calibrated: 3.5 kV (limit 2.8 kV)"
+    assert page.locator("#field-flags [data-flag=above_breakdown]").inner_text() == \
+        f"⚑ above_breakdown: {shown(bd['value'] * 1e-6)} V/µm (limit 80 V/µm)"
+    assert "against 80 V/µm" in page.locator("#flags li[data-flag=above_breakdown]").inner_text()
     shot(page, "chain-flags")
 
 

@@ -285,6 +285,13 @@ def _display(b: Bound) -> tuple[str, float]:
     return _DISPLAY.get(b.quantity.dimension, ("", 1.0))
 
 
+def display_unit(name: str) -> tuple[str, float] | None:
+    """``(unit, factor from SI)`` a flag of this name is shown in (``short_line``'s, the unit its bound's
+    limit is written with, else its dimension's), or None for a flag no envelope file defines."""
+    b = bound_named(name)
+    return None if b is None else _display(b)
+
+
 def short_line(flag: Flag, width: int = 120) -> str:
     """``flag NAME: VALUE against limit LIMIT — what it means``, at most ``width`` characters."""
     b = bound_named(flag.name)

@@ -31,6 +31,41 @@ def _json_ready(obj: Any) -> Any:
     return json.loads(dumps(obj))
 
 
+def _flags_in(obj: Any) -> list[dict[str, Any]]:
+    """Every flag object (name, value, limit, reason) anywhere in an answer (a grasp's fingers carry theirs)."""
+    if isinstance(obj, dict):
+        if {"name", "value", "limit", "reason"} <= obj.keys():
+            return [obj]
+        return [f for v in obj.values() for f in _flags_in(v)]
+    if isinstance(obj, list):
+        return [f for v in obj for f in _flags_in(v)]
+    return []
+
+
+def flag_units(answer: Any) -> dict[str, dict[str, Any]]:
+    """``{flag name: {"unit", "factor"}}``: the unit each flag of ``answer`` is shown in and its factor from
+    SI, the ones the CLI's flag lines use (``softbot.validity.display_unit``: the unit of the bound's limit
+    in the validity file, else its dimension's). A flag no envelope file defines (a count, a ratio) has none
+    and is shown as it is."""
+    import re
+
+    from softbot.validity import display_unit
+
+    out: dict[str, dict[str, Any]] = {}
+    for f in _flags_in(answer):
+        shown = display_unit(str(f["name"]))
+        if shown is not None and shown[0]:
+            out[f["name"]] = {"unit": re.sub(r"\bum\b", "µm", shown[0]), "factor": shown[1]}
+    return out
+
+
+def _reply(answer: Any, view: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What a page gets: the CLI's JSON as ``answer``, and in ``view`` what it draws with and the units its
+    flags are shown in (the answer's flags stay SI, as the CLI's JSON has them)."""
+    a = _json_ready(answer)
+    return {"answer": a, "view": {**_json_ready(view or {}), "flag_units": flag_units(a)}}
+
+
 def _text(fields: Fields, name: str, default: str | None = None) -> str | None:
     """A field as the CLI would get it: a string, or None when empty (the CLI's default then applies)."""
     v = fields.get(name, default)
@@ -124,7 +159,7 @@ def block(fields: Fields) -> dict[str, Any]:
         "slack": r.slack,
         "flags": flags,
     }
-    return {"answer": _json_ready(out), "view": {}}
+    return _reply(out)
 
 
 def chain_document(fields: Fields) -> dict[str, Any] | None:
@@ -179,7 +214,7 @@ def chain(fields: Fields) -> dict[str, Any]:
              "load": _text(fields, "load"), "force": _text(fields, "force"), "sets": _block_overrides(fields)}
     c = read_chain(doc, flags)
     out = chain_answer(c, _chain_model(c, build_chain)).to_json()  # the command's own Result
-    return {"answer": _json_ready(out), "view": {}}
+    return _reply(out)
 
 
 def grasp(fields: Fields) -> dict[str, Any]:
@@ -194,7 +229,7 @@ def grasp(fields: Fields) -> dict[str, Any]:
     given["sets"] = _block_overrides(fields)
     gi = read_gripper(None, given)
     out = grasp_answer(gi).to_json()  # the command's own Result
-    return {"answer": _json_ready(out), "view": {}}
+    return _reply(out)
 
 
 def _frame_robot(path: Path, fields: Fields) -> Any:
@@ -248,7 +283,7 @@ def modes(path: Path, fields: Fields) -> dict[str, Any]:
         res = free_modes(robot.model, n=n)
     shapes = [np.column_stack([s[0::3], s[1::3]]) for s in np.asarray(res.shapes)]
     view = {**_frame_view(robot.model), "shapes": shapes, "name": robot.name}
-    return {"answer": _json_ready(res.to_json()), "view": _json_ready(view)}
+    return _reply(res.to_json(), view)
 
 
 def response(path: Path, fields: Fields) -> dict[str, Any]:
@@ -265,7 +300,7 @@ def response(path: Path, fields: Fields) -> dict[str, Any]:
     freq = robot.frequencies() if text is None else frequency_range(text)
     loc = response_of(robot, freq, waveform=drive, method="modal")
     contrib = modal_contributions(robot, n=4)
-    return {"answer": _json_ready({**loc.to_json(), "modes": contrib}), "view": {"name": robot.name}}
+    return _reply({**loc.to_json(), "modes": contrib}, {"name": robot.name})
 
 
 def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | None = None,
@@ -318,7 +353,7 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
         out["mass_g"] = robot.model.total_mass * 1e3
         out["free_modes_hz"] = [float(f) for f in gait.natural_frequencies_hz(p)]
         out.pop("trajectories", None)
-        return {"answer": _json_ready(out), "view": {"name": name}}
+        return _reply(out, {"name": name})
     # the curve's one solver and cycle count, as walk_batch chooses them for the whole range
     solver = gait._solver([p], f_list, steps)
     n_meas = robot.settings.measure_cycles if measure is None else measure
@@ -336,7 +371,7 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
         raise Cancelled()
     tell(0.95, "checking the peak at half the time step")
     curve = gait.peak_checked(gait.SpeedCurve(tuple(gaits)), p, cycles, measure)
-    return {"answer": _json_ready({**curve.to_json(), "robot": name}), "view": {"name": name}}
+    return _reply({**curve.to_json(), "robot": name}, {"name": name})
 
 
 def _one_gait(p: Any, f_list: Any, amp: float, steps: int | None, cycles: int | None, measure: int | None) -> Any:

@@ -13,6 +13,7 @@ const softbot = (() => {
     const body = await r.json();
     const ms = performance.now() - t0;
     if (mine !== generation[channel]) return null;  // superseded
+    learnUnits(body);
     if (channel === "main") {
       setText("roundtrip", `${ms.toFixed(1)} ms`);
       document.body.dataset.roundtripMs = ms.toFixed(2);
@@ -63,6 +64,22 @@ const softbot = (() => {
     document.body.classList.add("stale");  // the numbers shown are the last good input's, not this one's
   }
 
+  // The unit each flag is shown in, by flag name (the server's view.flag_units: the unit the CLI's flag
+  // lines use, from the validity files); a flag's value and limit stay SI in the answer, as in --json.
+  const flagUnits = {};
+
+  function learnUnits(body) {
+    const u = body && body.view && body.view.flag_units;
+    if (u) Object.assign(flagUnits, u);
+  }
+
+  // a flag's number in its display unit ("135 V/µm"), or as it is where the flag has no unit (a count)
+  function flagNumber(f, v) {
+    const u = flagUnits[f.name];
+    if (v === null || v === undefined || !u) return fmt(v);
+    return u.unit === "%" ? `${fmt(v * u.factor)} %` : `${fmt(v * u.factor)} ${u.unit}`;
+  }
+
   // each flag beside the number it qualifies: name, value against its limit, and the reason on hover
   function flagBadges(flags, where) {
     const el = typeof where === "string" ? document.getElementById(where) : where;
@@ -73,8 +90,8 @@ const softbot = (() => {
       b.className = "flag";
       b.dataset.flag = f.name;
       b.title = f.reason || "";
-      const lim = f.limit === null || f.limit === undefined ? "" : ` (limit ${fmt(f.limit)})`;
-      b.textContent = `⚑ ${f.name}: ${fmt(f.value)}${lim}`;
+      const lim = f.limit === null || f.limit === undefined ? "" : ` (limit ${flagNumber(f, f.limit)})`;
+      b.textContent = `⚑ ${f.name}: ${flagNumber(f, f.value)}${lim}`;
       el.appendChild(b);
     }
   }
@@ -86,8 +103,8 @@ const softbot = (() => {
     for (const f of flags || []) {
       const li = document.createElement("li");
       li.dataset.flag = f.name;
-      const lim = f.limit === null || f.limit === undefined ? "" : ` against ${fmt(f.limit)}`;
-      li.textContent = `${f.name}: ${fmt(f.value)}${lim} — ${f.reason || ""}`;
+      const lim = f.limit === null || f.limit === undefined ? "" : ` against ${flagNumber(f, f.limit)}`;
+      li.textContent = `${f.name}: ${flagNumber(f, f.value)}${lim} — ${f.reason || ""}`;
       el.appendChild(li);
     }
     if (!(flags || []).length) el.innerHTML = "<li class='none'>no flags: inside the model's validity</li>";
@@ -98,5 +115,5 @@ const softbot = (() => {
     return (...a) => { clearTimeout(t); t = setTimeout(() => fn(...a), ms); };
   }
 
-  return {ask, setText, fmt, clearErrors, showError, flagBadges, flagList, debounce};
+  return {ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, debounce};
 })();

@@ -59,7 +59,7 @@ async function poll() {
   document.getElementById("stop").disabled = true;
   document.getElementById("go").disabled = false;
   job = null;
-  if (s.state === "done") { S.clearErrors(); show(s.result.answer); window.lastAnswer = s.result.answer; }
+  if (s.state === "done") { S.clearErrors(); S.learnUnits(s.result); show(s.result.answer); window.lastAnswer = s.result.answer; }
   else if (s.state === "failed") S.showError(s.error);
   document.body.dataset.state = s.state;
 }
