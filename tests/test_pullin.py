@@ -42,3 +42,14 @@ def test_block_with_soft_neo_hookean_film_reports_instability_and_no_angle_past_
     h_last = float(jax.grad(jax.grad(sb.energy))(jnp.asarray(theta_c), r.voltage[~past][-1], 0.0, p))
     h0 = float(jax.grad(jax.grad(sb.energy))(jnp.asarray(r.theta[0]), 0.0, 0.0, p))
     assert 0 < h_last < h0
+
+
+def test_a_fold_of_a_one_element_vector_energy_is_refined():
+    """A chain of one block has a vector of one angle (not a number): its fold is refined on the vector
+    energy. U = x^3/3 + s x has its minimum at x = sqrt(-s) up to the fold at s = 0."""
+    def energy(x, s):
+        return x[0] ** 3 / 3 + s * x[0]
+
+    r = follow(energy, jnp.ones(1), np.linspace(-1.0, 0.5, 7))
+    assert r.lost_at is not None and abs(r.lost_at) < 1e-6
+    assert r.x.shape == (7, 1) and np.all(np.isnan(r.x[r.s > 0]))

@@ -8,6 +8,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("starlette")
@@ -115,6 +116,29 @@ def test_flags_come_with_the_unit_the_cli_shows_them_in(client, capsys):
     assert flags["above_breakdown"]["limit"] == pytest.approx(80e6, rel=1e-12)  # SI in the answer
     # a flag no envelope file defines (a count) has no unit to be shown in
     assert answers.flag_units({"flags": [{"name": "peak_at_edge", "value": 3.0, "limit": 0.0, "reason": ""}]}) == {}
+
+
+# A block whose film pulls it to 46 deg under a 0.5 N tip load: as the voltage relaxes the film's pull the
+# bend falls, until the loaded block snaps through (a fold of the equilibrium path, U'' = 0). Thin film
+# (20 um) of a high-permittivity elastomer (eps_r = 10): the paper's blocks stay stable to 6 kV under loads.
+SNAP = {"blocks": [{"D": "0.31mm", "L": "20mm", "lambda1": "1.5"}], "phi": "0deg", "load": "0.5N",
+        "set": ["t0=20um", "eps_r=10"]}
+
+
+def test_a_loaded_block_that_snaps_through_is_reported_unstable(client):
+    r = client.post("/api/chain", json={**SNAP, "voltage": "0:2:0.1kV"})
+    assert r.status_code == 200, r.text
+    a = r.json()["answer"]  # the CLI's answer for the same input: test_chain_of_custom_blocks_is_the_cli_answer
+    v, lost = np.asarray(a["voltage_kV"]), a["instability_voltage_kV"]
+    assert lost is not None and 0.5 < lost < 2.0
+    # a fold located between two ramp points (the extended system), not a ramp point where a step failed
+    assert np.min(np.abs(v - lost)) > 1e-3
+    stable = np.asarray(a["stable"])
+    assert stable[v < lost].all() and not stable[v > lost].any()
+    assert all(t[0] is None for t, vk in zip(a["theta_deg"], v, strict=True) if vk > lost)  # no number past it
+    # the bend falls toward the fold: the film's pull relaxed by the voltage
+    theta = np.array([t[0] for t, vk in zip(a["theta_deg"], v, strict=True) if vk < lost])
+    assert np.all(np.diff(theta) < 0)
 
 
 @pytest.mark.parametrize(("fields", "argv"), [

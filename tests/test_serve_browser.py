@@ -134,6 +134,40 @@ def test_chain_page_shows_the_cli_numbers_and_flags(page, server, capsys):
     shot(page, "chain-flags")
 
 
+def test_chain_page_flags_a_chain_past_its_snap_through_unstable(page, server):
+    """One block under a 0.5 N tip load (thin film, eps_r = 10: test_serve's SNAP) snaps through on its ramp:
+    at a slider voltage past the fold the page says unstable, with the fold's voltage from the ramp's answer."""
+    page.goto(f"{server}/chain")
+    settled(page)
+    rows = page.locator("#blocks tbody tr")
+    rows.nth(2).locator(".rm").click()
+    rows.nth(1).locator(".rm").click()
+    first = rows.nth(0)
+    first.locator("input.id").fill("")
+    for k, v in (("D", "0.31mm"), ("L", "20mm"), ("lambda1", "1.5")):
+        first.locator(f"input.{k}").fill(v)
+    page.locator("#load").fill("0.5N")
+    page.locator("#set").fill("t0=20um, eps_r=10")
+    page.locator("#ramp").fill("0:2:0.1kV")
+    page.locator("#voltage").fill("1.5")
+    page.wait_for_function("window.lastCurveFields && window.lastCurveFields.load === '0.5N' && "
+                           "window.lastCurveFields.set.length === 2 && window.lastFields.voltage === '1.5kV' && "
+                           "window.lastFields.load === '0.5N' && document.body.dataset.state === 'ready'",
+                           timeout=120e3)
+    lost = page.evaluate("window.lastCurve.instability_voltage_kV")
+    assert lost is not None and lost < 1.5
+    assert page.locator("#stable").inner_text() == "no"
+    badge = page.locator("#stable-flags [data-flag=unstable]")
+    assert badge.count() == 1 and f"lost its equilibrium at {shown(lost)} kV" in badge.inner_text()
+    assert page.locator("#instability").inner_text() == shown(lost)
+    shot(page, "chain-unstable")
+    page.locator("#voltage").fill("0.5")  # below the fold: on the followed branch, stable, no badge
+    page.wait_for_function("window.lastFields.voltage === '0.5kV' && document.body.dataset.state === 'ready'",
+                           timeout=60e3)
+    assert page.locator("#stable").inner_text() == "yes"
+    assert page.locator("#stable-flags [data-flag=unstable]").count() == 0
+
+
 def test_chain_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys):
     page.goto(f"{server}/chain")
     settled(page)

@@ -487,8 +487,9 @@ def _refine_fold(
     f: EnergyLike, x: Array, s: float, args: tuple, iters: int = 30
 ) -> tuple[float | None, np.ndarray]:
     """Newton on the extended system [∇U(x,s); H(x,s) v; v·v − 1] for the fold (x*, s*, v*)."""
+    # a scalar energy (one block) takes x as a number; a chain of one block takes a vector of one
+    scalar = jnp.ndim(x) == 0
     x = jnp.atleast_1d(jnp.asarray(x, dtype=float))
-    scalar = jnp.ndim(x) == 1 and x.shape[0] == 1
 
     def U(xv: Array, sv: Array) -> Array:
         return f(xv[0] if scalar else xv, sv, *args)

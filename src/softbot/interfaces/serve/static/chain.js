@@ -56,11 +56,24 @@ function show(a, curve) {
   S.setText("at-voltage", S.fmt(a.voltage_kV[last]));
   const stable = a.stable[last];
   const st = document.getElementById("stable");
-  st.textContent = S.fmt(stable);
   const sf = document.getElementById("stable-flags");
-  sf.innerHTML = stable ? "" : "<span class='flag unstable' data-flag='unstable'>⚑ unstable: no equilibrium " +
-    "at this voltage</span>";
-  S.setText("instability", S.fmt(a.instability_voltage_kV));
+  // The slider's answer is one voltage solved from the straight chain; the ramp follows the branch up from
+  // 0 kV. Where the ramp lost its equilibrium (a fold: snap-through or pull-in) below the slider's voltage,
+  // the slider's equilibrium lies on another branch, past the snap: the chain is flagged unstable there.
+  const lost = curve ? curve.instability_voltage_kV : null;
+  const past = lost !== null && a.voltage_kV[last] >= lost;
+  st.textContent = S.fmt(stable && !past);
+  sf.innerHTML = "";
+  if (!stable || past) {
+    const b = document.createElement("span");
+    b.className = "flag unstable";
+    b.dataset.flag = "unstable";
+    b.textContent = !stable ? "⚑ unstable: no equilibrium at this voltage"
+      : `⚑ unstable: the ramp from 0 kV lost its equilibrium at ${S.fmt(lost)} kV; this one is past the snap`;
+    b.title = "softbot chain --json: stable false / instability_voltage_kV (the fold the path following located)";
+    sf.appendChild(b);
+  }
+  S.setText("instability", S.fmt(a.instability_voltage_kV !== null ? a.instability_voltage_kV : lost));
   S.setText("total", S.fmt(a.total_theta_deg[last]));
   S.setText("tip", a.tip_position_mm[last].map((x) => S.fmt(x)).join(", "));
   S.setText("load-n", S.fmt(a.force_N ? Math.hypot(...a.force_N) : a.load_N));
