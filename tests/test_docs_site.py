@@ -31,6 +31,7 @@ import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -46,7 +47,8 @@ SHOWN = {"text", "output"}
 
 # Commands of the pages written before the site that the suite does not run, each with its reason (the
 # page shows the list at its top). A command of those pages not listed there runs.
-NOT_RUN: dict[str, dict[str, str]] = tomllib.loads((DOCS / "hooks" / "not_run.toml").read_text(encoding="utf-8"))
+# An entry is its reason, or { reason, checked } where tests/test_docs_long.py runs the command another way.
+NOT_RUN: dict[str, dict[str, Any]] = tomllib.loads((DOCS / "hooks" / "not_run.toml").read_text(encoding="utf-8"))
 
 
 @dataclass(frozen=True)
@@ -129,9 +131,11 @@ TOP = {p for p in PAGES if p.parent == DOCS}
 def _not_run(block: Block, command: str) -> str | None:
     if block.page not in TOP:
         return None
-    for prefix, reason in NOT_RUN.get(block.page.name, {}).items():
+    for prefix, entry in NOT_RUN.get(block.page.name, {}).items():
         if command.startswith(prefix):
-            return reason
+            if isinstance(entry, str):
+                return entry
+            return f"{entry['reason']} (tests/test_docs_long.py runs it: {entry['checked']})"
     return None
 
 

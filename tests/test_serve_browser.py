@@ -139,17 +139,21 @@ def test_chain_page_flags_a_chain_past_its_snap_through_unstable(page, server):
     at a slider voltage past the fold the page says unstable, with the fold's voltage from the ramp's answer."""
     page.goto(f"{server}/chain")
     settled(page)
-    rows = page.locator("#blocks tbody tr")
-    rows.nth(2).locator(".rm").click()
-    rows.nth(1).locator(".rm").click()
-    first = rows.nth(0)
-    first.locator("input.id").fill("")
-    for k, v in (("D", "0.31mm"), ("L", "20mm"), ("lambda1", "1.5")):
-        first.locator(f"input.{k}").fill(v)
-    page.locator("#load").fill("0.5N")
-    page.locator("#set").fill("t0=20um, eps_r=10")
-    page.locator("#ramp").fill("0:2:0.1kV")
-    page.locator("#voltage").fill("1.5")
+    # every field typed at once, then one input event: one ramp and one slider answer, not one per field
+    page.evaluate("""() => {
+      const rows = document.querySelectorAll('#blocks tbody tr');
+      rows[2].remove(); rows[1].remove();
+      const set = (el, v) => { el.value = v; };
+      set(rows[0].querySelector('input.id'), '');
+      set(rows[0].querySelector('input.D'), '0.31mm');
+      set(rows[0].querySelector('input.L'), '20mm');
+      set(rows[0].querySelector('input.lambda1'), '1.5');
+      set(document.getElementById('load'), '0.5N');
+      set(document.getElementById('set'), 't0=20um, eps_r=10');
+      set(document.getElementById('ramp'), '0:2:0.1kV');
+      set(document.getElementById('voltage'), '1.5');
+      document.getElementById('load').dispatchEvent(new Event('input'));
+    }""")
     page.wait_for_function("window.lastCurveFields && window.lastCurveFields.load === '0.5N' && "
                            "window.lastCurveFields.set.length === 2 && window.lastFields.voltage === '1.5kV' && "
                            "window.lastFields.load === '0.5N' && document.body.dataset.state === 'ready'",

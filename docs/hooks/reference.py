@@ -69,13 +69,25 @@ def reference_markdown() -> str:
     return "\n".join(parts)
 
 
-NOT_RUN: dict[str, dict[str, str]] = tomllib.loads((Path(__file__).parent / "not_run.toml").read_text("utf-8"))
+NOT_RUN: dict[str, dict[str, Any]] = tomllib.loads((Path(__file__).parent / "not_run.toml").read_text("utf-8"))
+
+HOW = {
+    "session": "the tests run it as written, its rows the test session's one reproduction",
+    "dry": "the tests run it as written up to the computation (parsed, its files read, every input validated)",
+}
 
 
-def not_run_note(reasons: dict[str, str]) -> str:
-    rows = "\n".join(f"    - `{prefix.strip()} ...`: {reason}" for prefix, reason in reasons.items())
-    return ('!!! note "Commands on this page the tests do not run"\n    Every other code block on this site runs '
-            "in the tests (`tests/test_docs_site.py`); these do not, each for the reason given:\n\n" + rows + "\n")
+def _why(entry: Any) -> str:
+    if isinstance(entry, str):
+        return entry
+    return f"{entry['reason']}; {HOW[entry['checked']]} (`tests/test_docs_long.py`)"
+
+
+def not_run_note(reasons: dict[str, Any]) -> str:
+    rows = "\n".join(f"    - `{prefix.strip()} ...`: {_why(reason)}" for prefix, reason in reasons.items())
+    return ('!!! note "Long commands on this page"\n    Every other code block on this site runs in full '
+            "in the tests (`tests/test_docs_site.py`); these are run another way or not at all, each for the "
+            "reason given:\n\n" + rows + "\n")
 
 
 def on_page_markdown(markdown: str, page: Any, **kwargs: Any) -> str:
