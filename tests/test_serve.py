@@ -191,6 +191,18 @@ def test_walk_job_is_the_cli_answer(client, capsys):
     assert job["state"] == "done", job
     cli = cli_json(capsys, ["walk", str(EXAMPLES / "bristle_robot.toml"), "--cycles", "4", "--steps", "60"])
     assert job["result"]["answer"] == cli
+    # the gait drawn: the frame's nodes over its last cycle, the travel true to scale: its speed is the walk's
+    g = job["result"]["view"]["gait"]
+    xy, contact = np.asarray(g["xy_mm"]), np.asarray(g["in_contact"], dtype=bool)
+    assert 10 <= len(g["t_ms"]) <= answers.GAIT_FRAMES and xy.shape[2] == 2 and contact.shape[1] == len(g["feet"])
+    period_ms = 1e3 / cli["frequency_hz"]
+    assert 0.9 * period_ms <= g["t_ms"][-1] <= answers.GAIT_CYCLES * period_ms + 1e-9
+    v = g["travel_mm"] / (g["t_ms"][-1] * 1e-3)
+    assert v == pytest.approx(cli["speed_mm_s"], rel=0.25)
+    # a foot on the ground is drawn on the ground line at any magnification (only its slip is horizontal)
+    feet_y = xy[:, g["feet"], 1]
+    assert np.all(np.abs(feet_y[contact] - g["ground_y_mm"]) < 1e-6)
+    assert g["magnify"] > 1
 
 
 def test_walk_curve_by_chunks_is_the_cli_curve(client, capsys, monkeypatch):

@@ -219,6 +219,11 @@ def test_walk_page_runs_a_job_with_progress(page, server, capsys):
     assert page.locator("#progress").evaluate("e => e.value") == 1
     for f in cli["flags"]:  # each flag on the page, beside a number
         assert page.locator(f"#answer [data-flag='{f['name']}']").count() >= 1
+    # the gait animated: the frame drawn frame after frame, its feet and the ground
+    assert page.locator("#gait").is_visible()
+    first = page.evaluate("document.body.dataset.gaitFrame")
+    page.wait_for_function(f"document.body.dataset.gaitFrame !== '{first}'", timeout=10e3)
+    assert page.locator("#gait .scatterlayer .trace").count() == 3
     shot(page, "walk")
 
 

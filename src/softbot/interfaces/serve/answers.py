@@ -352,8 +352,8 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
         out["robot"] = name
         out["mass_g"] = robot.model.total_mass * 1e3
         out["free_modes_hz"] = [float(f) for f in gait.natural_frequencies_hz(p)]
-        out.pop("trajectories", None)
-        return _reply(out, {"name": name})
+        out.pop("trajectories", None)  # the CLI prints them only with --trajectories
+        return _reply(out, {"name": name, "gait": gait_frames(gait.drawing(p, g), float(f_list[0]))})
     # the curve's one solver and cycle count, as walk_batch chooses them for the whole range
     solver = gait._solver([p], f_list, steps)
     n_meas = robot.settings.measure_cycles if measure is None else measure
@@ -379,8 +379,34 @@ def _one_gait(p: Any, f_list: Any, amp: float, steps: int | None, cycles: int | 
 
     from softbot.analyses import gait
 
+    # with its trajectories, for the drawing (the numbers are those of a walk without: recording changes none)
     return gait.walk_batch(p, f_list, np.full(1, amp), steps_per_cycle=steps, cycles=cycles,
-                           measure_cycles=measure, trajectories=False, check_dt=True)[0]
+                           measure_cycles=measure, trajectories=True, check_dt=True)[0]
+
+
+GAIT_CYCLES = 2  # the last drive cycles the page animates (of those the gait recorded: its last measured one)
+GAIT_FRAMES = 80  # at most, evenly spaced over them
+
+
+def gait_frames(d: dict[str, Any], frequency: float) -> dict[str, Any]:
+    """The last ``GAIT_CYCLES`` cycles of a gait as frames for the walking page (mm, ms): each node drawn at
+    ``xy0 + u_rigid + magnify * u_elastic`` (``gait.drawing``'s split, as ``softbot walk --animate`` draws it:
+    the travel true to scale, the vibration magnified), the feet and which of them touch the ground."""
+    import numpy as np
+
+    from softbot.interfaces.animate import auto_magnify
+
+    t = np.asarray(d["t"], dtype=float)
+    keep = np.flatnonzero(t >= t[-1] - GAIT_CYCLES / frequency - 1e-12)
+    idx = keep[np.linspace(0, len(keep) - 1, min(GAIT_FRAMES, len(keep))).round().astype(int)]
+    xy0 = np.asarray(d["xy0"], dtype=float)
+    u_el = np.asarray(d["u_elastic"], dtype=float)
+    magnify = auto_magnify(xy0, u_el[keep])
+    drawn = xy0[None] + np.asarray(d["u_rigid"], dtype=float)[idx] + magnify * u_el[idx]
+    return {"t_ms": (t[idx] - t[idx[0]]) * 1e3, "xy_mm": drawn * 1e3, "elements": np.asarray(d["elements"]).tolist(),
+            "feet": [int(k) for k in d["feet"]], "in_contact": np.asarray(d["in_contact"], dtype=bool)[idx],
+            "ground_y_mm": float(d["ground_y"]) * 1e3, "magnify": magnify,
+            "travel_mm": float(np.mean(drawn[-1, :, 0] - drawn[0, :, 0])) * 1e3}
 
 
 class Cancelled(Exception):

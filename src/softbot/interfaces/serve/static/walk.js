@@ -48,6 +48,46 @@ function show(a) {
   S.setText("method", `method: ${a.method}`);
 }
 
+// The gait over its last cycle (the server's view.gait: nodes in mm, travel true to scale, vibration
+// magnified), drawn frame by frame; the view follows the body, the ground's ticks show it moving.
+let gaitTimer = null;
+
+function animateGait(g, name) {
+  clearInterval(gaitTimer);
+  const el = document.getElementById("gait");
+  if (!g) { el.hidden = true; return; }
+  el.hidden = false;
+  const all = g.xy_mm.flat();
+  const ys = all.map((p) => p[1]);
+  const span = Math.max(...all.map((p) => p[0])) - Math.min(...all.map((p) => p[0]));
+  const lo = Math.min(g.ground_y_mm, ...ys), hi = Math.max(...ys);
+  const pad = 0.15 * span;
+  let k = 0;
+  const frame = () => {
+    const xy = g.xy_mm[k];
+    const x = [], y = [];
+    for (const [i, j] of g.elements) { x.push(xy[i][0], xy[j][0], null); y.push(xy[i][1], xy[j][1], null); }
+    const mid = xy.reduce((s, p) => s + p[0], 0) / xy.length;
+    const feet = g.feet.map((n) => xy[n]);
+    const touch = g.in_contact[k];
+    Plotly.react("gait", [
+      {x, y, mode: "lines", line: {color: "#2b5fb3", width: 2}, name: "frame"},
+      {x: feet.map((p) => p[0]), y: feet.map((p) => p[1]), mode: "markers", name: "feet",
+       marker: {size: 9, color: touch.map((c) => (c ? "#222" : "#fff")), line: {color: "#222", width: 1.5}}},
+      {x: [mid - span, mid + span], y: [g.ground_y_mm, g.ground_y_mm], mode: "lines", name: "ground",
+       line: {color: "#8a6d3b", width: 1}},
+    ], {margin: {l: 50, r: 10, t: 30, b: 40}, showlegend: false,
+        title: {text: `${name}: t = ${S.fmt(g.t_ms[k], 3)} ms, vibration ×${S.fmt(g.magnify, 2)}, ` +
+                      `travel ${S.fmt(g.travel_mm, 3)} mm over the cycle`, font: {size: 13}},
+        xaxis: {title: "x (mm)", range: [mid - span / 2 - pad, mid + span / 2 + pad], zeroline: false},
+        yaxis: {title: "y (mm)", range: [lo - pad, hi + pad], scaleanchor: "x", zeroline: false}});
+    document.body.dataset.gaitFrame = String(k);
+    k = (k + 1) % g.t_ms.length;
+  };
+  frame();
+  gaitTimer = setInterval(frame, 60);
+}
+
 async function poll() {
   if (!job) return;
   const r = await fetch(`/api/jobs/${job}`);
@@ -59,7 +99,10 @@ async function poll() {
   document.getElementById("stop").disabled = true;
   document.getElementById("go").disabled = false;
   job = null;
-  if (s.state === "done") { S.clearErrors(); S.learnUnits(s.result); show(s.result.answer); window.lastAnswer = s.result.answer; }
+  if (s.state === "done") {
+    S.clearErrors(); S.learnUnits(s.result); show(s.result.answer);
+    animateGait(s.result.view.gait, s.result.view.name);
+    window.lastView = s.result.view; window.lastAnswer = s.result.answer; }
   else if (s.state === "failed") S.showError(s.error);
   document.body.dataset.state = s.state;
 }
