@@ -280,6 +280,42 @@ def test_a_sweep_file_is_read_with_its_axes_and_outputs(client):
     assert r.status_code == 422 and r.json()["error"].startswith("softbot sweep: error: notes.nc: not a NetCDF")
 
 
+# written by `softbot sweep examples/finger_chain.toml --over voltage=0:2:1kV --over tip.load=0,3g --out FILE.zarr`
+SWEEP_ZARR = Path(__file__).with_name("sweep_finger_chain.zarr")
+
+
+def test_a_served_zarr_store_and_netcdf_are_read_as_the_upload_is(tmp_path):
+    """softbot serve FOLDER names the folder's .nc and .zarr results; the page opens one by its name (never
+    a path), a finished Zarr store read as xarray reads it; a store whose sweep has not finished is refused."""
+    import shutil
+
+    import xarray as xr
+
+    shutil.copytree(SWEEP_ZARR, tmp_path / "chain.zarr")
+    shutil.copy(SWEEP_NC, tmp_path / "chain.nc")
+    (tmp_path / "running.zarr" / "points").mkdir(parents=True)
+    with TestClient(create_app([tmp_path], warm=False)) as c:
+        assert c.get("/api/results").json()["results"] == ["chain.nc", "chain.zarr", "running.zarr"]
+        r = c.post("/api/sweep/open?result=chain.zarr")
+        assert r.status_code == 200, r.text
+        a = r.json()["answer"]
+        with xr.open_zarr(SWEEP_ZARR) as ds:
+            assert list(a["axes"]) == list(ds.dims)
+            assert a["axes"]["voltage"]["values"] == ds["voltage"].values.tolist()
+            assert a["axes"]["voltage"]["units"] == ds["voltage"].attrs["units"]
+            assert a["outputs"]["tip_z_mm"]["values"] == ds["tip_z_mm"].values.tolist()
+        # the same sweep as the NetCDF the same command writes: the same grid, the same numbers to round-off
+        nc = c.post("/api/sweep/open?result=chain.nc").json()["answer"]
+        assert nc["axes"] == a["axes"] and nc["outputs"].keys() == a["outputs"].keys()
+        for k, out in nc["outputs"].items():
+            assert np.allclose(np.asarray(out["values"], dtype=float), np.asarray(a["outputs"][k]["values"],
+                               dtype=float), rtol=1e-9, atol=0, equal_nan=True), k
+        r = c.post("/api/sweep/open?result=running.zarr")
+        assert r.status_code == 422 and "has not finished" in r.json()["error"]
+        r = c.post("/api/sweep/open?result=../chain.zarr")
+        assert r.status_code == 422 and "served results" in r.json()["error"]
+
+
 def test_softbot_serve_prints_its_loopback_address_and_answers(capsys):
     import subprocess
     import sys

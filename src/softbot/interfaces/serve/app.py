@@ -4,7 +4,9 @@
 thread pool, so one tab's answer never waits on another's); ``POST /api/jobs/walk`` starts a job whose
 ``GET /api/jobs/ID`` tells its progress and answer, and ``DELETE /api/jobs/ID`` cancels it. Bad input is
 answered with HTTP 422 and the CLI's one line (``softbot chain: error: --ids: ...``) and its field.
-Everything the pages load comes from this server: Plotly is the ``plotly`` package's own ``plotly.min.js``.
+``GET /api/results`` names the sweep and design results (``*.nc``, ``*.zarr``) in the served folders, which
+``POST /api/sweep/open?result=NAME`` reads. Everything the pages load comes from this server: Plotly is the
+``plotly`` package's own ``plotly.min.js``.
 """
 
 from __future__ import annotations
@@ -72,7 +74,10 @@ def _robot_kinds(robots: dict[str, Path]) -> list[dict[str, Any]]:
 def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette:
     """The application; ``robots``: robot files or folders of them for the frame and walking pages;
     ``warm``: compile the default chain's answer in the background at start-up."""
+    from softbot.interfaces.serve.sweeps import result_files
+
     files = robot_files(robots or [])
+    results = result_files(robots or [])
     jobs = Jobs()
 
     async def _fields(request: Request) -> dict[str, Any]:
@@ -143,9 +148,21 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
 
         from softbot.interfaces.serve.sweeps import read_sweep
 
+        stored = request.query_params.get("result")
+        if stored is not None:  # a result the server was started on, by its name (never a path)
+            from softbot.interfaces.serve.sweeps import read_result
+
+            if stored not in results:
+                exc = InputError("result", f"{stored!r} is not one of the served results "
+                                           f"({', '.join(results) or 'none'})")
+                return JSONResponse(error_of("sweep", exc), status_code=422)
+            return await run_in_threadpool(_answer, "sweep", read_result, results[stored])
         data = await request.body()
         name = request.query_params.get("name") or "file"
         return await run_in_threadpool(_answer, "sweep", read_sweep, data, name)
+
+    async def result_list(request: Request) -> Response:
+        return JSONResponse({"results": list(results)})
 
     async def robot_list(request: Request) -> Response:
         return JSONResponse({"robots": _robot_kinds(files)})
@@ -166,6 +183,7 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         Route("/api/jobs/walk", start_walk, methods=["POST"]),
         Route("/api/jobs/{job}", job_state, methods=["GET", "DELETE"]),
         Route("/api/sweep/open", open_sweep, methods=["POST"]),
+        Route("/api/results", result_list),
         Route("/api/{command}", quick, methods=["POST"]),
         Route("/vendor/plotly.min.js", plotly),
         Route("/favicon.ico", lambda request: Response(status_code=204)),
