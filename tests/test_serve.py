@@ -233,6 +233,25 @@ def test_walk_is_cancelled_between_chunks_and_a_quick_answer_does_not_wait(clien
     assert job["state"] == "cancelled" and job["progress"] < 1.0
 
 
+def test_speed_map_job_over_frequency_and_amplitude(client):
+    """The map is a job that tells its progress; each amplitude's row is the batch a sweep's --peak-over
+    evaluates. Physics: a stronger drive walks faster at each frequency, and faster near the 23 Hz resonance
+    than at 15 Hz (a short walk: 6 cycles of 60 steps, 2 measured)."""
+    fields = {"robot": "bristle_robot", "freq": "15,23Hz", "amplitude": "0.15,0.25N",
+              "set": ["walk.cycles=6", "walk.measure_cycles=2", "walk.steps_per_cycle=60"]}
+    job = _finish(client, client.post("/api/jobs/speed-map", json=fields).json())
+    assert job["state"] == "done", job
+    a = job["result"]["answer"]
+    v = np.asarray(a["speed_mm_s"], dtype=float)
+    assert v.shape == (2, 2) and a["freq_hz"] == [15.0, 23.0] and a["amplitude"] == [0.15, 0.25]
+    assert a["amplitude_unit"] == "N" and np.all(np.isfinite(v))
+    assert np.all(v[1] > v[0])  # amplitude
+    assert np.all(v[:, 1] > v[:, 0])  # resonance
+    bad = client.post("/api/jobs/speed-map", json={**fields, "freq": "1:500:1Hz"}).json()
+    bad = _finish(client, bad)
+    assert bad["state"] == "failed" and "at most 400" in bad["error"]["error"]
+
+
 def test_walk_bad_input_is_the_cli_line(client, capsys):
     job = _finish(client, client.post("/api/jobs/walk", json={"robot": "bristle_robot", "cycles": "1"}).json())
     assert job["state"] == "failed"

@@ -409,5 +409,61 @@ def gait_frames(d: dict[str, Any], frequency: float) -> dict[str, Any]:
             "travel_mm": float(np.mean(drawn[-1, :, 0] - drawn[0, :, 0])) * 1e3}
 
 
+MAP_POINTS = 400  # frequencies x amplitudes of one speed map
+
+
+def _drive_path(doc: dict[str, Any], key: str) -> str:
+    """The field holding the drive's ``frequency`` or ``amplitude``: ``walk.KEY``, or the parameter it names."""
+    ref = doc.get("walk", {}).get(key)
+    if isinstance(ref, str) and ref.strip() in doc.get("parameters", {}):
+        return f"parameters.{ref.strip()}"
+    return f"walk.{key}"
+
+
+def speed_map(path: Path, fields: Fields, progress: Callable[[float, str], None] | None = None,
+              cancelled: Callable[[], bool] | None = None) -> dict[str, Any]:
+    """A walking robot's speed over drive frequency x amplitude: for each amplitude, the frequencies in one
+    batch, through ``studies.walking.batched_outputs`` (what ``softbot sweep ... --peak-over frequency=..``
+    evaluates at each of its points). ``progress`` after each amplitude, ``cancelled()`` asked between them.
+    Each point keeps the outputs a sweep keeps, its validity booleans among them (a sweep keeps no flag list)."""
+    import numpy as np
+
+    from softbot import validity
+    from softbot.robotfile.document import kind_name, load_robot_file, with_values
+    from softbot.studies.walking import batched_outputs, load
+    from softbot.units import parse_range
+
+    tell = progress or (lambda f, t: None)
+    doc = with_values(load_robot_file(path), parse_sets(_sets(fields)))
+    if kind_name(doc) != "walker":
+        raise InputError("walk", f"{path.name} has no [walk] table: it is not a walking robot")
+    unit = load(doc).amplitude_unit
+    ranges = []
+    for name, dim in (("freq", "frequency"), ("amplitude", "voltage" if unit == "V" else "force")):
+        text = _text(fields, name)
+        if text is None:
+            raise InputError(f"--{name}", "required: a list or a range start:stop:step")
+        values = parse_range(text, dim, f"--{name}")
+        if values.size == 0 or not np.all(values > 0):
+            raise InputError(f"--{name}", f"needs positive values, got {text!r}")
+        ranges.append(values)
+    freqs, amps = ranges
+    validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
+    if freqs.size * amps.size > MAP_POINTS:
+        raise InputError("--freq", f"{freqs.size} x {amps.size} points; at most {MAP_POINTS} in one map")
+    f_path, a_path = _drive_path(doc, "frequency"), _drive_path(doc, "amplitude")
+    rows: list[list[dict[str, Any]]] = []
+    for k, a in enumerate(amps):
+        if cancelled is not None and cancelled():
+            raise Cancelled()
+        tell(k / len(amps), f"amplitude {k + 1} of {len(amps)}: {a:.4g} {unit}, {len(freqs)} frequencies")
+        rows.append(batched_outputs(with_values(doc, {a_path: f"{float(a)!r} {unit}"}), f_path, freqs))
+    keys = ("speed_mm_s", "speed_sem_mm_s", "jumping", "steady", "not_converged", "above_coercive_field",
+            "deflection_not_small", "modes_unresolved")
+    out = {"robot": str(doc.get("name", path)), "freq_hz": freqs, "amplitude": amps, "amplitude_unit": unit,
+           **{key: [[r[key] for r in row] for row in rows] for key in keys}}
+    return _reply(out, {"name": out["robot"]})
+
+
 class Cancelled(Exception):
     """A job stopped at a person's request."""

@@ -2,7 +2,8 @@
 
 ``POST /api/{block,chain,grasp}`` and ``POST /api/frame/{modes,response}`` answer at once (in the server's
 thread pool, so one tab's answer never waits on another's); ``POST /api/jobs/walk`` starts a job whose
-``GET /api/jobs/ID`` tells its progress and answer, and ``DELETE /api/jobs/ID`` cancels it. Bad input is
+``GET /api/jobs/ID`` tells its progress and answer (``POST /api/jobs/speed-map``: speed over frequency x
+amplitude, a job too), and ``DELETE /api/jobs/ID`` cancels it. Bad input is
 answered with HTTP 422 and the CLI's one line (``softbot chain: error: --ids: ...``) and its field.
 ``GET /api/results`` names the sweep and design results (``*.nc``, ``*.zarr``) in the served folders, which
 ``POST /api/sweep/open?result=NAME`` reads. Everything the pages load comes from this server: Plotly is the
@@ -135,6 +136,15 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         job = jobs.start("walk", lambda tell, cancelled: answers.walk(path, fields, tell, cancelled), error_of)
         return JSONResponse(job.public(), status_code=202)
 
+    async def start_map(request: Request) -> Response:
+        try:
+            fields = await _fields(request)
+            path = _robot(fields)
+        except InputError as exc:
+            return JSONResponse(error_of("walk", exc), status_code=422)
+        job = jobs.start("walk", lambda tell, cancelled: answers.speed_map(path, fields, tell, cancelled), error_of)
+        return JSONResponse(job.public(), status_code=202)
+
     async def job_state(request: Request) -> Response:
         job = jobs.get(request.path_params["job"])
         if job is None:
@@ -181,6 +191,7 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         Route("/api/robots", robot_list),
         Route("/api/frame/{command}", frame, methods=["POST"]),
         Route("/api/jobs/walk", start_walk, methods=["POST"]),
+        Route("/api/jobs/speed-map", start_map, methods=["POST"]),
         Route("/api/jobs/{job}", job_state, methods=["GET", "DELETE"]),
         Route("/api/sweep/open", open_sweep, methods=["POST"]),
         Route("/api/results", result_list),

@@ -23,6 +23,27 @@ function show(a) {
   document.querySelector("#answer tbody").innerHTML = "";
   const flags = a.flags || [];
   const near = (re) => flags.filter((f) => re.test(f.name));
+  if (Array.isArray(a.amplitude)) {  // a speed map: speed over frequency x amplitude
+    const outside = a.speed_mm_s.map((row, i) => row.map((_, j) => ["not_converged", "above_coercive_field",
+      "deflection_not_small", "modes_unresolved"].filter((k) => a[k][i][j])));
+    const mx = [], my = [], mt = [];
+    outside.forEach((row, i) => row.forEach((ks, j) => {
+      if (ks.length) { mx.push(a.freq_hz[j]); my.push(a.amplitude[i]); mt.push(ks.join(", ")); }
+    }));
+    row("points", `${a.freq_hz.length} frequencies × ${a.amplitude.length} amplitudes`);
+    row("fastest (mm/s)", S.fmt(Math.max(...a.speed_mm_s.flat().filter((v) => v !== null))));
+    row("points outside the model (×)", String(mx.length));
+    Plotly.react("speed", [
+      {type: "heatmap", x: a.freq_hz, y: a.amplitude, z: a.speed_mm_s, colorbar: {title: "mm/s"},
+       hovertemplate: `%{x} Hz, %{y} ${a.amplitude_unit}: %{z} mm/s<extra></extra>`},
+      {x: mx, y: my, text: mt, mode: "markers", marker: {symbol: "x", size: 9, color: "#c00"},
+       hovertemplate: "%{text}<extra>outside the model</extra>"}],
+      {margin: {l: 60, r: 10, t: 30, b: 40}, title: {text: `${a.robot}: speed map`, font: {size: 13}},
+       xaxis: {title: "frequency (Hz)"}, yaxis: {title: `amplitude (${a.amplitude_unit})`}, showlegend: false});
+    S.flagList(flags, "flags");
+    S.setText("method", "each amplitude's frequencies in one batch (studies.walking.batched_outputs)");
+    return;
+  }
   if (Array.isArray(a.freq_hz)) {  // a speed curve
     const pk = a.peak || {};
     row("peak speed (mm/s)", S.fmt(pk.speed_mm_s), flags);
@@ -98,6 +119,7 @@ async function poll() {
   if (s.state === "running") { setTimeout(poll, 300); return; }
   document.getElementById("stop").disabled = true;
   document.getElementById("go").disabled = false;
+  document.getElementById("map").disabled = false;
   job = null;
   if (s.state === "done") {
     S.clearErrors(); S.learnUnits(s.result); show(s.result.answer);
@@ -107,17 +129,18 @@ async function poll() {
   document.body.dataset.state = s.state;
 }
 
-async function go() {
+async function go(what = "walk") {
   S.clearErrors();
   document.body.dataset.state = "busy";
   window.lastFields = fields();
-  const r = await fetch("/api/jobs/walk", {method: "POST", headers: {"Content-Type": "application/json"},
+  const r = await fetch(`/api/jobs/${what}`, {method: "POST", headers: {"Content-Type": "application/json"},
                                            body: JSON.stringify(window.lastFields)});
   const s = await r.json();
   if (!r.ok) { S.showError(s); document.body.dataset.state = "error"; return; }
   job = s.id;
   document.getElementById("stop").disabled = false;
   document.getElementById("go").disabled = true;
+  document.getElementById("map").disabled = true;
   poll();
 }
 
@@ -126,7 +149,8 @@ async function init() {
   const robots = (await r.json()).robots.filter((x) => x.walks);
   document.getElementById("robot").innerHTML =
     robots.map((x) => `<option value="${x.name}">${x.title} (${x.name}.toml)</option>`).join("");
-  document.getElementById("go").onclick = go;
+  document.getElementById("go").onclick = () => go("walk");
+  document.getElementById("map").onclick = () => go("speed-map");
   document.getElementById("stop").onclick = () => job && fetch(`/api/jobs/${job}`, {method: "DELETE"});
   if (!robots.length) S.setText("error", "no walking robot files are served (softbot serve examples/)");
 }
