@@ -205,6 +205,27 @@ def test_frame_page_shows_the_cli_modes_and_response(page, server, capsys):
     shot(page, "frame")
 
 
+def test_frame_page_walks_the_speed_curve_over_the_estimate(page, server):
+    """A frame robot that walks: the gait engine's speed curve (a walk job, /api/jobs/walk) is drawn over the
+    response's estimate v = δx·f; the drawn points are the job's answer (itself the CLI's: test_serve)."""
+    page.goto(f"{server}/frame")
+    assert settled(page) == "ready"
+    assert page.locator("#walking").is_visible()  # bristle_robot.toml has a [walk] table
+    page.locator("#walk-freq").fill("20,25Hz")
+    page.locator("#walk-cycles").fill("4")
+    page.locator("#walk-steps").fill("60")
+    page.locator("#walk-go").click()
+    page.wait_for_function("['done', 'failed'].includes(document.body.dataset.walk)", timeout=120e3)
+    assert page.evaluate("document.body.dataset.walk") == "done"
+    walked = page.evaluate("window.lastWalk")
+    assert walked["freq_hz"] == [20.0, 25.0]
+    drawn = page.evaluate("document.getElementById('speed').data.find(t => t.name.startsWith('walked'))")
+    assert drawn["x"] == walked["freq_hz"] and drawn["y"] == walked["speed_mm_s"]
+    for f in walked["flags"]:  # the walked curve's flags beside it
+        assert page.locator(f"#walk-flags [data-flag='{f['name']}']").count() == 1
+    shot(page, "frame-walked")
+
+
 def test_walk_page_runs_a_job_with_progress(page, server, capsys):
     page.goto(f"{server}/walk")
     page.locator("#robot").select_option("bristle_robot")

@@ -52,15 +52,23 @@ function showModes(a, v) {
   if (keep && Number(keep) < a.frequencies_hz.length) pick.value = keep;
 }
 
+let walked = null;  // the walking speed curve of this robot (a walk job's answer), drawn over the estimate
+let response = null;
+
 function showResponse(a) {
+  response = a;
   S.setText("peak-speed", S.fmt(a.peak.speed_m_s * 1e3));
   S.setText("peak-freq", S.fmt(a.peak.freq_hz));
   S.setText("drive-shown", `${a.drive}, ${S.fmt(a.drive_force_n)} N`);
-  Plotly.react("speed", [
-    {x: a.freq_hz, y: a.speed_m_s.map((v) => (v === null ? null : v * 1e3)), name: "speed", mode: "lines"},
+  const traces = [
+    {x: a.freq_hz, y: a.speed_m_s.map((v) => (v === null ? null : v * 1e3)), name: "speed (v = δx·f)", mode: "lines"},
     {x: a.freq_hz, y: a.displacement_m.map((v) => (v === null ? null : v * 1e6)), name: "stroke (µm)",
      mode: "lines", yaxis: "y2", line: {dash: "dot"}},
-  ], {margin: {l: 55, r: 55, t: 30, b: 40}, title: {text: "speed v = δx·f and stroke", font: {size: 13}},
+  ];
+  if (walked) traces.push({x: walked.freq_hz, y: walked.speed_mm_s, name: "walked (gait engine)",
+    mode: "lines+markers", error_y: {type: "data", array: walked.speed_sem_mm_s, visible: true},
+    marker: {color: "#c60"}, line: {color: "#c60"}});
+  Plotly.react("speed", traces, {margin: {l: 55, r: 55, t: 30, b: 40}, title: {text: "speed v = δx·f and stroke", font: {size: 13}},
       xaxis: {title: "frequency (Hz)"}, yaxis: {title: "speed (mm/s)"},
       yaxis2: {title: "stroke (µm)", overlaying: "y", side: "right"}, legend: {x: 0, y: 1}});
 }
@@ -95,12 +103,59 @@ function drawShape() {
       xaxis: {title: "x (mm)"}, yaxis: {title: "y (mm)", scaleanchor: "x"}, showlegend: false});
 }
 
+// the gait engine's speed curve for a frame robot that walks (its file has a [walk] table): a walk job
+let walkJob = null;
+
+async function walkPoll() {
+  const s = await (await fetch(`/api/jobs/${walkJob}`)).json();
+  document.getElementById("walk-progress").value = s.progress;
+  S.setText("walk-text", `${s.text} (${S.fmt(s.elapsed_s, 3)} s)`);
+  if (s.state === "running") { setTimeout(walkPoll, 300); return; }
+  walkJob = null;
+  document.getElementById("walk-go").disabled = false;
+  document.getElementById("walk-stop").disabled = true;
+  if (s.state === "done") {
+    S.learnUnits(s.result);
+    walked = s.result.answer;
+    window.lastWalk = walked;
+    S.flagBadges(walked.flags || [], "walk-flags");  // the walked curve's own flags, beside it
+    if (response) showResponse(response);
+  } else if (s.state === "failed") S.showError(s.error);
+  document.body.dataset.walk = s.state;
+}
+
+async function walkCurve() {
+  S.clearErrors();
+  const f = {robot: document.getElementById("robot").value, freq: document.getElementById("walk-freq").value,
+             cycles: document.getElementById("walk-cycles").value, steps: document.getElementById("walk-steps").value,
+             set: fields().set};
+  window.lastWalkFields = f;
+  document.body.dataset.walk = "running";
+  const r = await fetch("/api/jobs/walk", {method: "POST", headers: {"Content-Type": "application/json"},
+                                           body: JSON.stringify(f)});
+  const s = await r.json();
+  if (!r.ok) { S.showError(s); document.body.dataset.walk = "failed"; return; }
+  walkJob = s.id;
+  document.getElementById("walk-go").disabled = true;
+  document.getElementById("walk-stop").disabled = false;
+  walkPoll();
+}
+
 async function init() {
   const r = await fetch("/api/robots");
-  const robots = (await r.json()).robots.filter((x) => x.kind === "frame");
+  const all = (await r.json()).robots;
+  const walks = Object.fromEntries(all.map((x) => [x.name, x.walks]));
+  const robots = all.filter((x) => x.kind === "frame");
+  const showWalking = () => {
+    document.getElementById("walking").hidden = !walks[document.getElementById("robot").value];
+    walked = null;
+  };
+  document.getElementById("walk-go").onclick = walkCurve;
+  document.getElementById("walk-stop").onclick = () => walkJob && fetch(`/api/jobs/${walkJob}`, {method: "DELETE"});
   const sel = document.getElementById("robot");
   sel.innerHTML = robots.map((x) => `<option value="${x.name}">${x.title} (${x.name}.toml)</option>`).join("");
-  sel.addEventListener("change", update);
+  sel.addEventListener("change", () => { showWalking(); update(); });
+  showWalking();
   const slide = document.getElementById("payload");
   slide.addEventListener("input", () => { touched = true; updateSoon(); });
   for (const id of ["n", "freq", "drive"]) document.getElementById(id).addEventListener("change", update);
