@@ -252,6 +252,25 @@ def test_speed_map_job_over_frequency_and_amplitude(client):
     assert bad["state"] == "failed" and "at most 400" in bad["error"]["error"]
 
 
+def test_design_chain_job_is_the_cli_answer(client, capsys):
+    """softbot design chain as a job: the answer is the command's --json for the same input; its best design's
+    verified tip is nearer the target than its worst's; a bad field is the command's one line."""
+    argv = ["design", "chain", "--target", "12,0,38mm @ 2kV", "--blocks", "1", "--from", "30-40", "--top", "3"]
+    fields = {"target": "12,0,38mm @ 2kV", "blocks": "1", "from": "30-40", "top": "3"}
+    job = _finish(client, client.post("/api/jobs/design-chain", json=fields).json())
+    assert job["state"] == "done", job
+    a = job["result"]["answer"]
+    cli = cli_json(capsys, argv)
+    for d in (a, cli):  # the search's wall time is not a result
+        d.pop("seconds", None)
+    assert a == cli
+    errors = [d["error_mm"] for d in a["designs"]]
+    assert len(errors) == 3 and errors == sorted(errors)
+    bad = _finish(client, client.post("/api/jobs/design-chain", json={**fields, "blocks": "9"}).json())
+    assert bad["state"] == "failed"
+    assert bad["error"]["error"] == cli_error(capsys, [*argv[:4], "--blocks", "9"])
+
+
 def test_walk_bad_input_is_the_cli_line(client, capsys):
     job = _finish(client, client.post("/api/jobs/walk", json={"robot": "bristle_robot", "cycles": "1"}).json())
     assert job["state"] == "failed"
@@ -263,7 +282,7 @@ def test_pages_and_plotly_are_served_locally(client):
     assert plotly_js().is_file()
     r = client.get("/vendor/plotly.min.js")
     assert r.status_code == 200 and len(r.content) > 1_000_000
-    for page in ("chain", "frame", "walk", "grasp", "sweep"):
+    for page in ("chain", "frame", "walk", "grasp", "sweep", "design"):
         r = client.get(f"/{page}")
         assert r.status_code == 200
         # nothing from outside the machine: every script and style sheet is the server's own

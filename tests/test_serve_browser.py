@@ -248,6 +248,22 @@ def test_walk_page_runs_a_job_with_progress(page, server, capsys):
     shot(page, "walk")
 
 
+def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys):
+    """The design page's refusal (found before any search: cheap) is the command's line, beside its field;
+    its answers are the command's --json (test_serve)."""
+    page.goto(f"{server}/design")
+    page.locator("#blocks").fill("9")
+    page.locator("#go").click()
+    page.wait_for_function("['done', 'failed', 'error'].includes(document.body.dataset.state)", timeout=60e3)
+    assert page.evaluate("document.body.dataset.state") == "failed"
+    capsys.readouterr()
+    assert main(["design", "chain", "--target", "12,0,38mm @ 2kV", "--blocks", "9", "--from", "29-42"]) == 2
+    line = capsys.readouterr().err.strip()
+    slot = page.locator(".field-error[data-fields~='--blocks']")
+    assert slot.is_visible() and slot.inner_text() == line
+    shot(page, "design-bad-field")
+
+
 def test_grasp_page(page, server, capsys):
     page.goto(f"{server}/grasp")
     page.locator("#voltage").fill("0:2.8:0.4kV")
