@@ -483,6 +483,28 @@ def follow(
     )
 
 
+def _fold_energy(f: EnergyLike, scalar: bool, xv: Array, sv: Array, args: tuple) -> Array:
+    return f(xv[0] if scalar else xv, sv, *args)
+
+
+def _fold_residual_of(z: Array, args: tuple, f: EnergyLike, scalar: bool) -> Array:
+    """[∇U; H v; v·v − 1] at z = (x, s, v): compiled once per energy and shape (the energy a static argument,
+    the parameters traced), not at every fold a path meets."""
+    n = (z.shape[0] - 1) // 2
+    xv, sv, vv = z[:n], z[n], z[n + 1:]
+
+    def grad(y: Array) -> Array:
+        return jax.grad(_fold_energy, argnums=2)(f, scalar, y, sv, args)
+
+    return jnp.concatenate([grad(xv), jax.jvp(grad, (xv,), (vv,))[1], jnp.array([vv @ vv - 1.0])])
+
+
+_fold_residual = jax.jit(_fold_residual_of, static_argnums=(2, 3))
+_fold_jacobian = jax.jit(jax.jacfwd(_fold_residual_of), static_argnums=(2, 3))
+_fold_hessian = jax.jit(lambda x, s, args, f, scalar: jax.hessian(_fold_energy, argnums=2)(f, scalar, x, s, args),
+                        static_argnums=(3, 4))
+
+
 def _refine_fold(
     f: EnergyLike, x: Array, s: float, args: tuple, iters: int = 30
 ) -> tuple[float | None, np.ndarray]:
@@ -491,27 +513,15 @@ def _refine_fold(
     scalar = jnp.ndim(x) == 0
     x = jnp.atleast_1d(jnp.asarray(x, dtype=float))
 
-    def U(xv: Array, sv: Array) -> Array:
-        return f(xv[0] if scalar else xv, sv, *args)
-
-    H = jax.hessian(U)(x, s)
+    H = _fold_hessian(x, jnp.asarray(s, dtype=float), args, f, scalar)
     w, Q = jnp.linalg.eigh(H)
     v = Q[:, 0]
     n = x.shape[0]
-
-    def residual(z: Array) -> Array:
-        xv, sv, vv = z[:n], z[n], z[n + 1 :]
-        g = jax.grad(U)(xv, sv)
-        Hv = jax.jvp(lambda y: jax.grad(U)(y, sv), (xv,), (vv,))[1]
-        return jnp.concatenate([g, Hv, jnp.array([vv @ vv - 1.0])])
-
     z = jnp.concatenate([x, jnp.array([s]), v])
-    res_fn = jax.jit(residual)
-    jac_fn = jax.jit(jax.jacfwd(residual))
     scale_s = max(abs(s), 1.0)
     for _ in range(iters):
-        r = res_fn(z)
-        J = jac_fn(z)
+        r = _fold_residual(z, args, f, scalar)
+        J = _fold_jacobian(z, args, f, scalar)
         try:
             dz = np.linalg.solve(np.asarray(J), -np.asarray(r))
         except np.linalg.LinAlgError:
