@@ -5,6 +5,7 @@
   CLI's entry point; its rows are the test session's one reproduction (tests/conftest.py's shared Memo,
   computed once for the reproduction's own tests, which run in the same xdist group), so what is new here
   is the command's own reading and printing, at no cost of computation.
+- ``checked = "python"`` (a ``python -c CODE`` line): CODE run as written, in-process.
 - ``checked = "dry"`` (walks, sweeps, designs, the demo, a material fit): the command as written,
   in-process, through the CLI's entry point, with the one analysis it ends in replaced by a stop: the
   arguments are parsed, the robot file and the data files read, ``--set`` applied, every range, output
@@ -82,6 +83,7 @@ def _cases(checked: str) -> list[Any]:
 
 DRY = _cases("dry")
 RUN = _cases("session")
+PYTHON = _cases("python")
 
 
 def argv_of(command: str) -> list[str]:
@@ -107,10 +109,10 @@ def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 def test_the_long_commands_are_checked_here() -> None:
     """What not_run.toml says is checked here is collected here, and few commands are left unchecked."""
-    assert len(DRY) >= 15 and len(RUN) == 2
+    assert len(DRY) >= 15 and len(RUN) == 2 and len(PYTHON) == 1
     unchecked = [(b.name, c) for b in site.BLOCKS if b.lang in site.SHELL for c, _ in site.commands(b.body)
                  if site._not_run(b, c) is not None and _entry(b, c) is None]
-    assert len(unchecked) <= 4, unchecked
+    assert len(unchecked) <= 3, unchecked
 
 
 @pytest.mark.parametrize("block,command,code", DRY)
@@ -169,3 +171,12 @@ def test_reproduce_command_prints_the_sessions_rows(block: Any, command: str, co
     assert f"reproduction: {argv[1]}" in out
     for quantity in rows:  # each row printed (the table may wrap a long name: its first words)
         assert " ".join(quantity.split()[:2]) in out
+
+
+@pytest.mark.parametrize("block,command,code", PYTHON)
+def test_python_one_liner_runs(block: Any, command: str, code: int, workdir: Path,
+                               capsys: pytest.CaptureFixture[str]) -> None:
+    argv = shlex.split(command, comments=True)
+    assert argv[:2] == ["python", "-c"] and len(argv) == 3, command
+    exec(compile(argv[2], block.name, "exec"), {"__name__": "__main__"})
+    assert "L_BD_mm" in capsys.readouterr().out  # what the page says it prints: L_BD and B-D's angle

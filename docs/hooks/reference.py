@@ -73,6 +73,7 @@ NOT_RUN: dict[str, dict[str, Any]] = tomllib.loads((Path(__file__).parent / "not
 
 HOW = {
     "session": "the tests run it as written, its rows the test session's one reproduction",
+    "python": "the tests run its code as written, in-process",
     "dry": "the tests run it as written up to the computation (parsed, its files read, every input validated)",
 }
 
