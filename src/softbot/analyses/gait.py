@@ -326,12 +326,12 @@ def prepare(robot: WalkingRobot, n_elastic: int | None = None) -> Prepared:
     q0, lam, slipped = _rest(K, f0, Wn, Wt, mu[:, :2])
     nc = len(feet_idx)
     hold_ok = bool(np.all(lam[:nc] >= 0) and not slipped.any())
-    contact = wk.contact_law_of(robot.settings.contact, np.full(nc, robot.restitution),
-                                np.full(nc, robot.contact_stiffness))
+    # the robot's law holds one number for all feet; the engine's, one per contact
+    contact = jax.tree_util.tree_map(lambda x: np.full(nc, float(x)), robot.settings.contact)
     return Prepared(
         robot=robot, reduced=red, K=K, C_modal=red.damping_matrix(), f0=f0, b=red.project(robot.drive_vector),
         Wn=Wn, Wt=Wt, gap0=gap0, xt0=xt0, com=com, friction=fr, q0=q0, hold_ok=hold_ok, contact=contact,
-        drive=wk.waveform_of(robot.waveform),
+        drive=robot.waveform,
     )
 
 

@@ -39,132 +39,31 @@ voltages, designs) apply.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
-from types import MappingProxyType
 from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
 
+# the drive waveforms and the normal contact laws are values of softbot.laws (a robot file is read into them
+# at its boundary); their names stay importable from here
+from softbot.laws.contact import CONTACT_LAWS as CONTACT_LAWS
+from softbot.laws.contact import CompliantLaw as CompliantLaw
+from softbot.laws.contact import ContactLaw as ContactLaw
+from softbot.laws.contact import ImpactLaw as ImpactLaw
+from softbot.laws.contact import contact_law_of as contact_law_of
 from softbot.laws.friction import DirectionalFriction, friction_impulse
+from softbot.laws.waveforms import WAVEFORMS as WAVEFORMS
+from softbot.laws.waveforms import DeaSine as DeaSine
+from softbot.laws.waveforms import OnOff as OnOff
+from softbot.laws.waveforms import Sine as Sine
+from softbot.laws.waveforms import Square as Square
+from softbot.laws.waveforms import Waveform as Waveform
+from softbot.laws.waveforms import waveform_of as waveform_of
 from softbot.pytree import pytree_dataclass, static_field
 
 Array = Any
-
-
-# --- drive waveforms: unit drive at phase = ω t (hashable values: part of the compiled step) ---
-
-@dataclass(frozen=True)
-class Sine:
-    """sin(ω t)."""
-
-    name: ClassVar[str] = "sine"
-
-    def __call__(self, phase: Array) -> Array:
-        return jnp.sin(phase)
-
-
-@dataclass(frozen=True)
-class Square:
-    """±1, the sign of the sine."""
-
-    name: ClassVar[str] = "square"
-
-    def __call__(self, phase: Array) -> Array:
-        return jnp.where(jnp.sin(phase) >= 0.0, 1.0, -1.0)
-
-
-@dataclass(frozen=True)
-class OnOff:
-    """0/1: a unipolar actuator (a DEA) switched on for the first half-cycle."""
-
-    name: ClassVar[str] = "onoff"
-
-    def __call__(self, phase: Array) -> Array:
-        return jnp.where(jnp.sin(phase) >= 0.0, 1.0, 0.0)
-
-
-@dataclass(frozen=True)
-class DeaSine:
-    """((1 + sin)/2)²: the force of a DEA, ∝ V², under a unipolar sine voltage."""
-
-    name: ClassVar[str] = "dea_sine"
-
-    def __call__(self, phase: Array) -> Array:
-        return (0.5 * (1.0 + jnp.sin(phase))) ** 2
-
-
-Waveform = Sine | Square | OnOff | DeaSine
-WAVEFORMS: Mapping[str, Waveform] = MappingProxyType({w.name: w for w in (Sine(), Square(), OnOff(), DeaSine())})
-
-
-def waveform_of(name: str | Waveform) -> Waveform:
-    """The waveform a robot file's word names (``walk.waveform``); a waveform value passes through."""
-    if not isinstance(name, str):
-        return name
-    try:
-        return WAVEFORMS[name]
-    except KeyError:
-        raise ValueError(f"unknown waveform {name!r}; one of {tuple(WAVEFORMS)}") from None
-
-
-# --- normal contact laws (pytrees: their numbers are per contact and batch under vmap) ---
-
-@pytree_dataclass
-class ImpactLaw:
-    """Signorini at velocity level with Newton restitution ``e`` (per contact): the normal impulse
-    is solved with the friction in the Gauss–Seidel sweeps."""
-
-    restitution: Array  # (nc,)
-    solves_normal: ClassVar[bool] = True
-
-    def predict(self, ops: StepOperators, gap: Array, un_old: Array, un_free: Array) -> tuple[Array, Array, Array]:
-        """(fixed normal impulses, contacts taking part, target normal velocity) of one step.
-
-        A foot still above the ground may close the gap within the step; one on (or, by the
-        θ-scheme's drift, just below) the ground is left at rest or rebounds with e. The target is
-        never positive for a foot that is not bouncing: a contact never pushes a foot out (that
-        would inject energy); the drift is removed by a position projection after the step."""
-        h = ops.h
-        active = gap + h * un_free <= 0.0
-        target = jnp.where(gap > 0.0, -gap / h, 0.0)
-        target = jnp.maximum(target, -self.restitution * un_old)
-        return jnp.zeros(gap.shape[-1]), active, target
-
-
-@pytree_dataclass
-class CompliantLaw:
-    """A spring ``stiffness`` [N/m] with the dashpot that gives restitution ``e`` for a contact of
-    effective mass 1/G_nn (linear law: ζ = -ln e / sqrt(π² + ln² e)), explicit over the step."""
-
-    stiffness: Array  # (nc,)
-    restitution: Array  # (nc,)
-    solves_normal: ClassVar[bool] = False
-
-    def predict(self, ops: StepOperators, gap: Array, un_old: Array, un_free: Array) -> tuple[Array, Array, None]:
-        nc = gap.shape[-1]
-        m_eff = 1.0 / jnp.diag(ops.G)[:nc]
-        le = jnp.log(jnp.clip(self.restitution, 1e-6, 1.0))
-        zeta = -le / jnp.sqrt(math.pi**2 + le**2)
-        c_c = 2.0 * zeta * jnp.sqrt(self.stiffness * m_eff)
-        force_n = jnp.maximum(0.0, -self.stiffness * gap - c_c * un_old) * (gap < 0.0)
-        return ops.h * force_n, gap < 0.0, None
-
-
-ContactLaw = ImpactLaw | CompliantLaw
-CONTACT_LAWS = ("impact", "compliant")
-
-
-def contact_law_of(name: str, restitution: Array, stiffness: Array | None = None) -> ContactLaw:
-    """The contact law a robot file's word names (``walk.contact``), with its per-contact numbers."""
-    if name == "impact":
-        return ImpactLaw(restitution=restitution)
-    if name == "compliant":
-        if stiffness is None:
-            raise ValueError("a compliant contact needs its stiffness")
-        return CompliantLaw(stiffness=stiffness, restitution=restitution)
-    raise ValueError(f"unknown contact law {name!r}; one of {CONTACT_LAWS}")
 
 
 def _no_normal_force(t: Array, params: Any) -> Array:

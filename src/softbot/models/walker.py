@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from softbot.laws.contact import ContactLaw
+from softbot.laws.waveforms import Waveform
 from softbot.models.frame import FrameModel
 
 
@@ -25,10 +27,11 @@ class Foot:
 
 @dataclass(frozen=True)
 class WalkSettings:
-    """The walking engine's settings (counts and choices, no units)."""
+    """The walking engine's settings: counts, and the normal contact law as a value (one restitution,
+    one stiffness, for every foot: ``softbot.laws.contact``)."""
 
     elastic_modes: int
-    contact: str  # "impact" or "compliant"
+    contact: ContactLaw
     cycles: int
     measure_cycles: int
     steps_per_cycle: int
@@ -44,11 +47,9 @@ class WalkingRobot:
     amplitude: float
     amplitude_unit: str  # "V" or "N"
     frequency: float
-    waveform: str
+    waveform: Waveform  # the drive's unit waveform (softbot.laws.waveforms)
     feet: tuple[Foot, ...]
     settings: WalkSettings
-    restitution: float
-    contact_stiffness: float
     jump_height: float
     patch: dict[str, Any] | None  # the piezo patch's constants (validity: field vs coercive field)
 

@@ -63,6 +63,8 @@ from softbot import validity
 from softbot.components import piezo_patch as pp
 from softbot.errors import InputError
 from softbot.frictiondata import friction_names, get_friction
+from softbot.laws.contact import contact_law_of
+from softbot.laws.waveforms import waveform_of
 from softbot.models.actuators import pair_vector, patch_load
 from softbot.models.frame import FrameModel
 from softbot.models.walker import Foot, WalkingRobot, WalkSettings
@@ -191,7 +193,7 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
     e = q(ws.restitution, "dimensionless", "walk.restitution")
     if not 0 <= e <= 1:
         raise InputError("walk.restitution", f"must lie in [0, 1], got {e:g}")
-    kc = 0.0
+    kc = None
     if ws.contact == "compliant":
         kc = q(ws.contact_stiffness, "stiffness", "walk.contact_stiffness")
         if not kc > 0:
@@ -201,10 +203,10 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
         raise InputError("walk.jump_height", "must be positive")
     return WalkingRobot(
         name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit=unit, frequency=freq,
-        waveform=ws.waveform, feet=feet,
-        settings=WalkSettings(elastic_modes=ws.elastic_modes, contact=ws.contact, cycles=ws.cycles,
-                              measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle),
-        restitution=e, contact_stiffness=kc, jump_height=jh, patch=patch_info,
+        waveform=waveform_of(ws.waveform), feet=feet,
+        settings=WalkSettings(elastic_modes=ws.elastic_modes, contact=contact_law_of(ws.contact, e, kc),
+                              cycles=ws.cycles, measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle),
+        jump_height=jh, patch=patch_info,
     )
 
 
@@ -261,29 +263,48 @@ MAX_FREQUENCIES = 2000
 def read_walk(path: str, sets: dict[str, str], request: WalkRequest) -> tuple[WalkingRobot, WalkOptions]:
     """A walking robot file with ``sets`` applied and the request read against it; each refusal names
     its flag or field (the file must be a walking robot's: a frame with a ``[walk]`` table)."""
-    from softbot.units import parse_quantity, parse_range
-
     if request.voltage is not None and request.amplitude is not None:
         raise InputError("--voltage", "give --voltage or --amplitude, not both")
+    freqs = read_frequencies(request.freq)
     doc = with_values(load_robot_file(path), sets)
     if kind_name(doc) != "walker":
         raise InputError("walk", f"{path} has no [walk] table: it is not a walking robot")
     robot = load_walking_robot(doc)
-    amp = robot.amplitude
-    text, field = (request.voltage, "--voltage") if request.voltage is not None else (request.amplitude, "--amplitude")
-    if text is not None:
-        if field == "--voltage" and robot.amplitude_unit != "V":
-            raise InputError("--voltage", f"this robot's actuator is driven in {robot.amplitude_unit}; use --amplitude")
-        amp = parse_quantity(text, "voltage" if robot.amplitude_unit == "V" else "force", field)
-        if not amp >= 0:
-            raise InputError(field, f"is an amplitude and must be >= 0, got {text!r}")
-    freqs = None
-    if request.freq is not None:
-        freqs = parse_range(request.freq, "frequency", "--freq")
-        if freqs.size == 0:
-            raise InputError("--freq", f"no frequencies in {request.freq!r}")
-        validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
-        if freqs.size > MAX_FREQUENCIES:
-            raise InputError("--freq", f"{freqs.size} frequencies; at most {MAX_FREQUENCIES}")
-    return robot, WalkOptions(frequencies=freqs, amplitude=float(amp), cycles=request.cycles,
-                              steps_per_cycle=request.steps_per_cycle, trajectories=request.trajectories)
+    amp = read_amplitude(request.voltage, request.amplitude, robot.amplitude_unit)
+    return robot, WalkOptions(frequencies=freqs, amplitude=robot.amplitude if amp is None else amp,
+                              cycles=request.cycles, steps_per_cycle=request.steps_per_cycle,
+                              trajectories=request.trajectories)
+
+
+def read_frequencies(text: str | None) -> np.ndarray | None:
+    """``--freq`` of ``softbot walk`` (and the explorer's): one drive frequency or a range, each in the
+    frame's envelope, at most ``MAX_FREQUENCIES``; None for the file's."""
+    from softbot.units import parse_range
+
+    if text is None:
+        return None
+    freqs = parse_range(text, "frequency", "--freq")
+    if freqs.size == 0:
+        raise InputError("--freq", f"no frequencies in {text!r}")
+    validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
+    if freqs.size > MAX_FREQUENCIES:
+        raise InputError("--freq", f"{freqs.size} frequencies; at most {MAX_FREQUENCIES}")
+    return freqs
+
+
+def read_amplitude(voltage: str | None, amplitude: str | None, unit: str) -> float | None:
+    """``--voltage`` or ``--amplitude`` of ``softbot walk`` (and the explorer's) for an actuator driven in
+    ``unit`` ("V" or "N"); None when neither is given (the file's amplitude)."""
+    from softbot.units import parse_quantity
+
+    if voltage is not None and amplitude is not None:
+        raise InputError("--voltage", "give --voltage or --amplitude, not both")
+    text, field = (voltage, "--voltage") if voltage is not None else (amplitude, "--amplitude")
+    if text is None:
+        return None
+    if field == "--voltage" and unit != "V":
+        raise InputError("--voltage", f"this robot's actuator is driven in {unit}; use --amplitude")
+    a = parse_quantity(text, "voltage" if unit == "V" else "force", field)
+    if not a >= 0:
+        raise InputError(field, f"is an amplitude and must be >= 0, got {text!r}")
+    return float(a)

@@ -18,7 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from softbot.models.walker import WalkingRobot, WalkSettings
+from softbot.laws.contact import CompliantLaw
+from softbot.laws.waveforms import Sine
+from softbot.models.walker import WalkingRobot
 from softbot.studies import bristle_walk as bw
 from softbot.studies.examples import load_example
 from softbot.studies.memo import Memo, once
@@ -44,9 +46,8 @@ def _kinetic(r: WalkingRobot, ratio: float) -> WalkingRobot:
 
 def _compliant(r: WalkingRobot, k: float) -> WalkingRobot:
     s = r.settings
-    return replace(r, contact_stiffness=float(k), settings=WalkSettings(
-        elastic_modes=s.elastic_modes, contact="compliant", cycles=s.cycles, measure_cycles=s.measure_cycles,
-        steps_per_cycle=s.steps_per_cycle))
+    return replace(r, settings=replace(s, contact=CompliantLaw(stiffness=float(k),
+                                                               restitution=s.contact.restitution)))
 
 
 def variants() -> list[tuple[str, str, WalkingRobot]]:
@@ -57,7 +58,8 @@ def variants() -> list[tuple[str, str, WalkingRobot]]:
             for f in (0.5, 2.0)]
     out += [("polystyrene loss factor", f"{eta:g}", bw.robot(doc=_doc(loss_factor=eta))) for eta in (0.02, 0.08)]
     out += [("mu_k / mu_s", f"{k:g}", _kinetic(base, k)) for k in (0.6, 1.0)]
-    out += [("restitution", "0.5", replace(base, restitution=0.5))]
+    bouncing = replace(base.settings, contact=replace(base.settings.contact, restitution=0.5))
+    out += [("restitution", "0.5", replace(base, settings=bouncing))]
     out += [("contact", f"compliant {k:g} N/m", _compliant(base, k)) for k in (1e3, 1e4)]
     out += [("drive", "sine 0.125 N (1 + sin)", bw.robot(waveform="sine"))]
     return out
@@ -74,10 +76,10 @@ def sensitivity(memo: Memo | None = None) -> tuple[Mapping[str, Any], ...]:
 
 def _sensitivity(memo: Memo | None) -> list[dict[str, Any]]:
     vs = variants()
-    groups: dict[tuple[str, str], list[int]] = {}
+    groups: dict[tuple[Any, type], list[int]] = {}
     for i, (_, _, r) in enumerate(vs):
-        groups.setdefault((r.waveform, r.settings.contact), []).append(i)
-    amp = {i: (bw.AMPLITUDE / 2 if vs[i][2].waveform == "sine" else bw.AMPLITUDE) for i in range(len(vs))}
+        groups.setdefault((r.waveform, type(r.settings.contact)), []).append(i)
+    amp = {i: (bw.AMPLITUDE / 2 if vs[i][2].waveform == Sine() else bw.AMPLITUDE) for i in range(len(vs))}
     res: dict[int, dict[str, Any]] = {}
     for idx in groups.values():
         for a in sorted({amp[i] for i in idx}):

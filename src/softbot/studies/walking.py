@@ -185,7 +185,7 @@ def batched_points(docs: list[dict[str, Any]], path: str,
     for i, (r, p) in enumerate(zip(robots, preps, strict=True)):
         s = r.settings
         fixed = r.amplitude if which == "frequency" else r.frequency
-        key = (p.K.shape[0], s.cycles, s.measure_cycles, s.steps_per_cycle, r.waveform, s.contact, fixed)
+        key = (p.K.shape[0], s.cycles, s.measure_cycles, s.steps_per_cycle, r.waveform, type(s.contact), fixed)
         groups.setdefault(key, []).append(i)
     out: dict[int, list[dict[str, float | bool]]] = {}
     for idx in groups.values():
