@@ -130,7 +130,11 @@ def _foot(i: int, f: FootSpec, q: Quantities) -> Foot:
 
 
 def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str = "") -> WalkingRobot:
-    """The walking robot of a validated frame document (``model`` assembled from it)."""
+    """The walking robot of a validated frame document (``model`` assembled from it).
+
+    The file is read first, all of it (its tables, their units, the feet's friction, the engine's
+    values), and only then held against the model (the feet's nodes, the actuator's load vector): a
+    bad field is refused before any model work, and the reading goes down the layers once."""
     if kind_name(doc) != "walker":
         raise InputError("walk", "this robot file has no [walk] table (actuator, amplitude, frequency)")
     acts = [validate(ActuatorSpec, a, f"actuators[{i}]") for i, a in enumerate(doc.get("actuators", []))]
@@ -144,52 +148,10 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
             raise InputError(f"walk.{label}", f"must be at least {lo}, got {v}")
     if ws.measure_cycles >= ws.cycles:
         raise InputError("walk.measure_cycles", f"must be fewer than walk.cycles ({ws.cycles})")
-    by_name = {a.name: a for a in acts}
-    if ws.actuator not in by_name:
-        raise InputError("walk.actuator",
-                         f"no actuator named {ws.actuator!r}; actuators: {', '.join(by_name) or '(none)'}")
-    act = by_name[ws.actuator]
-    where = f"actuators.{act.name}"
-    if len(act.between) != 2:
-        raise InputError(f"{where}.between", "must name two nodes")
+    act = _actuator(acts, ws.actuator)
+    patch = act.kind == "piezo_patch"
+    amp = q(ws.amplitude, "voltage" if patch else "force", "walk.amplitude")
     freq = q(ws.frequency, "frequency", "walk.frequency")
-    validity.FRAME.check({"drive_frequency": freq}, {"drive_frequency": "walk.frequency"})
-    patch_info = None
-    if act.kind == "piezo_patch":
-        amp = q(ws.amplitude, "voltage", "walk.amplitude")
-        unit = "V"
-        sub_name = act.substrate
-        sections = doc.get("sections", {})
-        if sub_name is None or sub_name not in sections:
-            raise InputError(f"{where}.substrate",
-                             f"name the section the patch is bonded to; sections: {', '.join(sections)}")
-        sspec: SectionSpec = validate(SectionSpec, sections[sub_name], f"sections.{sub_name}")
-        base = section_from_spec(sub_name, sspec, q)
-        width = q(sspec.width, "length", f"sections.{sub_name}.width")
-        thickness = q(sspec.thickness, "length", f"sections.{sub_name}.thickness")
-        patch = patch_of(act, q, where)
-        vec = patch_load(model, act.between[0], act.between[1], patch, base, width, thickness, act.side,
-                         2 * math.pi * freq, where)
-        c = pp.piezo_constants(str(act.material))
-        patch_info = {"thickness": float(patch.thickness), "coercive_field": c["coercive_field"],
-                      "material": act.material, "d31": c["d31"], "Y": c["Y"]}
-    else:
-        amp = q(ws.amplitude, "force", "walk.amplitude")
-        unit = "N"
-        vec = pair_vector(model, act.between, f"{where}.between")
-    feet = tuple(_foot(i, f, q) for i, f in enumerate(feet_specs))
-    for i, f in enumerate(feet):
-        try:
-            model.node_index(f.node)
-        except InputError:
-            raise InputError(f"feet[{i}].node", f"no node named {f.node!r}") from None
-    ys = [float(model.xy[model.node_index(f.node), 1]) for f in feet]
-    low = min(ys)
-    scale = float(np.ptp(model.xy[:, 0]) + np.ptp(model.xy[:, 1])) or 1.0
-    for f, y in zip(feet, ys, strict=True):
-        if y - low > 1e-9 * scale:
-            raise InputError("feet", f"every foot must touch the ground: {f.node} is "
-                                     f"{1e3 * (y - low):.3g} mm above the lowest foot")
     e = q(ws.restitution, "dimensionless", "walk.restitution")
     if not 0 <= e <= 1:
         raise InputError("walk.restitution", f"must lie in [0, 1], got {e:g}")
@@ -201,13 +163,70 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
     jh = q(ws.jump_height, "length", "walk.jump_height")
     if not jh > 0:
         raise InputError("walk.jump_height", "must be positive")
+    bonded = _bonded(act, doc, q) if patch else None
+    feet = tuple(_foot(i, f, q) for i, f in enumerate(feet_specs))
+    validity.FRAME.check({"drive_frequency": freq}, {"drive_frequency": "walk.frequency"})
+    settings = WalkSettings(elastic_modes=ws.elastic_modes, contact=contact_law_of(ws.contact, e, kc),
+                            cycles=ws.cycles, measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle)
+    _stand(model, feet)
+    where = f"actuators.{act.name}"
+    patch_info = None
+    if bonded is not None:
+        pt, base, width, thickness = bonded
+        vec = patch_load(model, act.between[0], act.between[1], pt, base, width, thickness, act.side,
+                         2 * math.pi * freq, where)
+        c = pp.piezo_constants(str(act.material))
+        patch_info = {"thickness": float(pt.thickness), "coercive_field": c["coercive_field"],
+                      "material": act.material, "d31": c["d31"], "Y": c["Y"]}
+    else:
+        vec = pair_vector(model, act.between, f"{where}.between")
     return WalkingRobot(
-        name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit=unit, frequency=freq,
-        waveform=waveform_of(ws.waveform), feet=feet,
-        settings=WalkSettings(elastic_modes=ws.elastic_modes, contact=contact_law_of(ws.contact, e, kc),
-                              cycles=ws.cycles, measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle),
-        jump_height=jh, patch=patch_info,
+        name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit="V" if patch else "N",
+        frequency=freq, waveform=waveform_of(ws.waveform), feet=feet, settings=settings, jump_height=jh,
+        patch=patch_info,
     )
+
+
+def _actuator(acts: list[ActuatorSpec], name: str) -> ActuatorSpec:
+    """The actuator ``walk.actuator`` names, with its two nodes."""
+    by_name = {a.name: a for a in acts}
+    if name not in by_name:
+        raise InputError("walk.actuator", f"no actuator named {name!r}; actuators: {', '.join(by_name) or '(none)'}")
+    act = by_name[name]
+    if len(act.between) != 2:
+        raise InputError(f"actuators.{act.name}.between", "must name two nodes")
+    return act
+
+
+def _bonded(act: ActuatorSpec, doc: dict[str, Any], q: Quantities) -> tuple[Any, Any, float, float]:
+    """A piezo patch actuator's patch and the section it is bonded to (its beam section, width, thickness)."""
+    where = f"actuators.{act.name}"
+    sub_name = act.substrate
+    sections = doc.get("sections", {})
+    if sub_name is None or sub_name not in sections:
+        raise InputError(f"{where}.substrate",
+                         f"name the section the patch is bonded to; sections: {', '.join(sections)}")
+    sspec: SectionSpec = validate(SectionSpec, sections[sub_name], f"sections.{sub_name}")
+    base = section_from_spec(sub_name, sspec, q)
+    width = q(sspec.width, "length", f"sections.{sub_name}.width")
+    thickness = q(sspec.thickness, "length", f"sections.{sub_name}.thickness")
+    return patch_of(act, q, where), base, width, thickness
+
+
+def _stand(model: FrameModel, feet: tuple[Foot, ...]) -> None:
+    """Every foot a node of the model, all on the ground (at the lowest foot's height)."""
+    ys = []
+    for i, f in enumerate(feet):
+        try:
+            ys.append(float(model.xy[model.node_index(f.node), 1]))
+        except InputError:
+            raise InputError(f"feet[{i}].node", f"no node named {f.node!r}") from None
+    low = min(ys)
+    scale = float(np.ptp(model.xy[:, 0]) + np.ptp(model.xy[:, 1])) or 1.0
+    for f, y in zip(feet, ys, strict=True):
+        if y - low > 1e-9 * scale:
+            raise InputError("feet", f"every foot must touch the ground: {f.node} is "
+                                     f"{1e3 * (y - low):.3g} mm above the lowest foot")
 
 
 def free_document(doc: dict[str, Any]) -> dict[str, Any]:
