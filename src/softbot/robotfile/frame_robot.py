@@ -21,6 +21,7 @@ What a sweep records for a frame robot is ``softbot.studies.frame_outputs``; its
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -33,6 +34,7 @@ from softbot.models.frame import FrameModel
 from softbot.models.frame_robot import FrameDrive, FrameRobot
 from softbot.models.rayleigh_arch import RayleighArch
 from softbot.robotfile.base import Q, Quantities, Strict, validate
+from softbot.robotfile.document import FILE_KINDS, load_robot_file, with_values
 from softbot.robotfile.frame import FrameSpec, builder_from_doc
 from softbot.units import parse_range
 
@@ -116,6 +118,17 @@ def load(doc: dict[str, Any]) -> FrameRobot:
         rayleigh=None if extras.rayleigh is None else _rayleigh(extras.rayleigh, q),
         q=q,
     )
+
+
+def read_frame_file(path: str | Path, sets: dict[str, str]) -> FrameRobot:
+    """The frame robot of the file at ``path`` with ``sets`` applied (``softbot modes``/``response`` and
+    the explorer's); a file of another kind is refused, naming the kinds a file may be."""
+    doc = with_values(load_robot_file(path), sets)
+    if doc.get("kind") != "frame":
+        if doc.get("kind") not in FILE_KINDS:
+            raise InputError("kind", f"unknown robot kind {doc.get('kind')!r}; known: {', '.join(sorted(FILE_KINDS))}")
+        raise InputError("kind", f'this command needs a frame robot (kind = "frame"), got {doc.get("kind")!r}')
+    return load(doc)
 
 
 def frequency_range(text: str, field: str = "--freq") -> np.ndarray:

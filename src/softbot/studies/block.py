@@ -5,7 +5,7 @@ under one tip load, the answer held against the block's validity envelope (``blo
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -14,34 +14,20 @@ from softbot.analyses.block_envelope import block_flags
 from softbot.components.dea_block import G, make_block
 from softbot.results import Flag, header, json_ready
 from softbot.robotfile.chain import BlockInputs, VoltageHistory
-
-if TYPE_CHECKING:
-    import xarray as xr
+from softbot.studies.answer import Answer
 
 MODEL = "single block (Atia et al. 2024, Eqs. 1-29; centreline kinematics Eq. 30-33)"
 
 
 @dataclass(frozen=True)
-class BlockAnswer:
+class BlockAnswer(Answer):
     """The bend of one block along its ramp (``bend``, SI) with the envelope's flags."""
 
     inputs: BlockInputs
     bend: BendResult
     flags: tuple[Flag, ...]
     model: str = MODEL
-
-    @property
-    def method(self) -> str:
-        return self.bend.method
-
-    @property
-    def converged(self) -> Any:
-        return self.bend.converged
-
-    def to_dataset(self) -> xr.Dataset:
-        ds = self.bend.to_dataset()
-        ds.attrs["model"] = self.model
-        return ds
+    inner: ClassVar[str] = "bend"
 
     def to_json(self) -> dict[str, Any]:
         """The command's JSON (the names and units ``softbot block --json`` has always had)."""
@@ -72,13 +58,28 @@ def creep(inputs: BlockInputs, film_path: str, history: VoltageHistory, initial:
     film = load_params(film_path, "--film")
     t, v = voltage_history(history.kind, history.amplitude, history.duration, n=history.steps, period=history.period)
     r = creep_block(make_block(inputs.values), film.law(), t, v, load=inputs.load, initial=initial)
-    return CreepAnswer(creep=r, film=film.name, model=film.spec.name)
+    return CreepAnswer(creep=r, film=film.name, model=film.spec.name, parameters=inputs.values)
 
 
 @dataclass(frozen=True)
-class CreepAnswer:
-    """A creeping block's bend in time (``creep``: softbot.analyses.block_creep's result) and its film."""
+class CreepAnswer(Answer):
+    """A creeping block's (or chain's) bend in time (``creep``: softbot.analyses.block_creep's or
+    chain_creep's result), its film, and the blocks' parameters."""
 
     creep: Any
     film: str  # the fitted law's name
     model: str  # the law's model
+    parameters: Any = None  # the block's values, or the parameters set for every block of a chain
+    chain: bool = False  # a chain's answer (its JSON names the blocks' design IDs)
+    ids: Any = None  # the chain's design IDs (None for custom blocks)
+    inner: ClassVar[str] = "creep"
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        return tuple(self.creep.flags)
+
+    def to_json(self) -> dict[str, Any]:
+        """The command's JSON: the creep result's, with the film, its law and the parameters."""
+        extra = {"film": self.film, "model": self.model}
+        extra.update({"ids": self.ids} if self.chain else {})
+        return {**self.creep.to_json(), **json_ready({**extra, "parameters": self.parameters})}

@@ -5,7 +5,7 @@ under a tip load or force, the answer held against every block's validity envelo
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -13,16 +13,15 @@ from softbot.analyses.bending import BendResult, sweep_chain
 from softbot.analyses.block_envelope import block_flags
 from softbot.models.chain import Chain
 from softbot.results import Flag, header, json_ready
-from softbot.robotfile.chain import ChainInputs, build_chain
-
-if TYPE_CHECKING:
-    import xarray as xr
+from softbot.robotfile.chain import ChainInputs, VoltageHistory, build_chain
+from softbot.studies.answer import Answer
+from softbot.studies.block import CreepAnswer
 
 MODEL = "chain of blocks (Atia et al. 2024, Eqs. 30-38)"
 
 
 @dataclass(frozen=True)
-class ChainAnswer:
+class ChainAnswer(Answer):
     """The bend of a chain along its ramp (``bend``, SI), the chain it was solved on, and the flags of
     its blocks' envelopes."""
 
@@ -31,19 +30,7 @@ class ChainAnswer:
     bend: BendResult
     flags: tuple[Flag, ...]
     model: str = MODEL
-
-    @property
-    def method(self) -> str:
-        return self.bend.method
-
-    @property
-    def converged(self) -> Any:
-        return self.bend.converged
-
-    def to_dataset(self) -> xr.Dataset:
-        ds = self.bend.to_dataset()
-        ds.attrs["model"] = self.model
-        return ds
+    inner: ClassVar[str] = "bend"
 
     def to_json(self) -> dict[str, Any]:
         """The command's JSON (the names and units ``softbot chain --json`` has always had)."""
@@ -70,3 +57,17 @@ def chain(inputs: ChainInputs, built: Chain | None = None) -> ChainAnswer:
     load = inputs.load if inputs.force is None else float(np.linalg.norm(inputs.force))
     return ChainAnswer(inputs=inputs, chain=model, bend=r,
                        flags=block_flags(inputs.values, r.voltage, load, r.theta, r.field))
+
+
+def creep(inputs: ChainInputs, film_path: str, history: VoltageHistory, initial: str = "relaxed") -> CreepAnswer:
+    """``softbot chain ... --film``: the chain of ``inputs``, its every block's film the fitted creeping law
+    of ``film_path`` (``softbot material fit``), along ``history``: its bend in time."""
+    from softbot.analyses.block_creep import voltage_history
+    from softbot.analyses.chain_creep import creep_chain
+    from softbot.studies.material_fit import load_params
+
+    film = load_params(film_path, "--film")
+    t, v = voltage_history(history.kind, history.amplitude, history.duration, n=history.steps, period=history.period)
+    r = creep_chain(build_chain(inputs), film.law(), t, v, load=inputs.load, force=inputs.force, initial=initial)
+    return CreepAnswer(creep=r, film=film.name, model=film.spec.name, parameters=inputs.parameters,
+                       chain=True, ids=inputs.ids)

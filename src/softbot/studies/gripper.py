@@ -6,7 +6,7 @@ users get alike."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -17,16 +17,14 @@ from softbot.analyses.grasp import grasp as grasp_of
 from softbot.models.gripper import Gripper
 from softbot.results import Flag, header, json_ready
 from softbot.robotfile.chain import GripperInputs
+from softbot.studies.answer import Answer
 from softbot.units import G
-
-if TYPE_CHECKING:
-    import xarray as xr
 
 MODEL = "two-finger grasp (Atia et al. 2024, Section 4.3), sticking fingertip contact"
 
 
 @dataclass(frozen=True)
-class GraspAnswer:
+class GraspAnswer(Answer):
     """The grasp along the ramp (``grasp``, SI), the gripper it was solved on, and the flags of its
     fingers' blocks (film field, NiTi strain, caps) and of the stated friction."""
 
@@ -35,19 +33,7 @@ class GraspAnswer:
     grasp: GraspResult
     flags: tuple[Flag, ...]
     model: str = MODEL
-
-    @property
-    def method(self) -> str:
-        return self.grasp.method
-
-    @property
-    def converged(self) -> Any:
-        return self.grasp.converged
-
-    def to_dataset(self) -> xr.Dataset:
-        ds = self.grasp.to_dataset()
-        ds.attrs["model"] = self.model
-        return ds
+    inner: ClassVar[str] = "grasp"
 
     def to_json(self) -> dict[str, Any]:
         """The command's JSON (the names and units ``softbot grasp --json`` has always had)."""

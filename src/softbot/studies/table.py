@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -29,7 +29,8 @@ from softbot.components import dea_block as blk
 from softbot.errors import InputError
 from softbot.models import single_block as sb
 from softbot.models.designs import all_designs, design
-from softbot.results import Flag, dataset_attrs, header
+from softbot.results import Flag, dataset_attrs, header, json_ready
+from softbot.studies.answer import Answer
 from softbot.studies.sweep import (
     Axis,
     ChunkExecutor,
@@ -291,3 +292,42 @@ def chunked_table(voltages: np.ndarray, loads: np.ndarray, overrides: dict[str, 
         if close is not None:
             close()  # an executor's tasks still running are cancelled now, not when the frame is freed
     return table_from_records(records, ids_, voltages, loads)
+
+
+@dataclass(frozen=True)
+class TableAnswer(Answer):
+    """``softbot table``'s answer: the table (``table``, SI) and the block parameters set for every design."""
+
+    table: Table
+    parameters: dict[str, float]
+    inner: ClassVar[str] = "table"
+
+    @property
+    def flags(self) -> tuple[Flag, ...]:
+        return self.table.flags
+
+    @property
+    def single(self) -> bool:
+        """One voltage and one load: each design's angle is one number."""
+        return self.table.voltage.size == 1 and self.table.load.size == 1
+
+    def to_json(self) -> dict[str, Any]:
+        """The command's JSON (the names and units ``softbot table --json`` has always had): one row per design."""
+        t, single = self.table, self.single
+        deg = np.degrees(t.theta)
+        return {**header(self), **json_ready({
+            "parameters": self.parameters, "voltage_kV": t.voltage / 1e3, "load_N": t.load,
+            "theta_deg_layout": "number" if single else "[voltage][load]",
+            "rows": [{"id": int(t.ids[i]), "D_mm": float(t.D[i] * 1e3), "L_mm": float(t.L[i] * 1e3),
+                      "lambda1": float(t.lambda1[i]), "theta_deg": float(deg[i, 0, 0]) if single else deg[i],
+                      "valid": bool(t.valid[i].all()) if single else t.valid[i],
+                      "instability_voltage_kV": [None if np.isnan(x) else x / 1e3 for x in t.instability_voltage[i]]}
+                     for i in range(len(t.ids))],
+        })}
+
+
+def look_up_table(voltages: np.ndarray, loads: np.ndarray, parameters: dict[str, float] | None = None,
+                  **options: Any) -> TableAnswer:
+    """``softbot table``'s entry: the 84 designs at ``voltages`` x ``loads`` with ``parameters`` set for
+    every design (``chunked_table``'s ``options``: store, chunk, executor, progress)."""
+    return TableAnswer(table=chunked_table(voltages, loads, parameters, **options), parameters=dict(parameters or {}))

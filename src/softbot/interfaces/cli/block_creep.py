@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from softbot.interfaces.cli.common import check_png_path, print_flags, print_json, print_result, print_table
+from softbot.interfaces.cli.common import check_png_path, print_result
 
 
 def add_creep_options(p: argparse.ArgumentParser) -> None:
@@ -22,16 +22,6 @@ def add_creep_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--steps", type=int, default=200, help="time steps (default 200)")
     g.add_argument("--film-state", choices=("relaxed", "fresh"), default="relaxed",
                    help="relaxed (default): the film has sat at 0 V long enough to relax; fresh: stretched at t = 0")
-
-
-def _history(args: argparse.Namespace) -> tuple[str, float, Any, Any]:
-    """The voltage history the options ask for: (kind, amplitude V, t s, V), refused in one line if unclear
-    (``softbot.robotfile.chain.read_voltage_history``)."""
-    from softbot.analyses.block_creep import voltage_history
-
-    h = _read_history(args)
-    t, v = voltage_history(h.kind, h.amplitude, h.duration, n=h.steps, period=h.period)
-    return h.kind, h.amplitude, t, v
 
 
 def _read_history(args: argparse.Namespace) -> Any:
@@ -64,10 +54,10 @@ def run_creep(args: argparse.Namespace, inputs: Any) -> int:
 
     note = (f"t = 0+ (instantaneous): {_deg(r.theta_instantaneous)}; t -> inf at the last voltage (relaxed moduli): "
             f"{_deg(r.theta_relaxed)}")
-    print_result(r, as_json=args.json, headers=["t s", "voltage kV", "theta deg", "stable", "slack"],
+    print_result(answer, as_json=args.json, headers=["t s", "voltage kV", "theta deg", "stable", "slack"],
                  rows=[[r.t[i], r.voltage[i] / 1e3, np.degrees(r.theta[i]), r.stable[i], r.slack[i]] for i in keep],
                  title=f"creeping block, film {answer.film} ({answer.model}), initial state {r.initial}",
-                 notes=(note,), film=answer.film, model=answer.model, parameters=inputs.values)
+                 notes=(note,))
     return 0
 
 
@@ -75,33 +65,27 @@ def run_chain_creep(args: argparse.Namespace, c: Any) -> int:
     """``softbot chain ... --film PARAMS.toml``: the chain read by ``robotfile.chain.read_chain`` (``c``),
     its every block's film the fitted law, answering the voltage history in time."""
     check_png_path(args.plot)
-    kind, amp, t, v = _history(args)
+    history = _read_history(args)
     import numpy as np
 
-    from softbot.analyses.chain_creep import creep_chain
-    from softbot.robotfile.chain import build_chain
-    from softbot.studies.material_fit import load_params
+    from softbot.studies.chain import creep
 
-    film = load_params(args.film, "--film")
-    r = creep_chain(build_chain(c), film.law(), t, v, load=c.load, force=c.force, initial=args.film_state)
+    answer = creep(c, args.film, history, initial=args.film_state)
+    r = answer.creep
     label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
-    title = f"chain {label} with film {film.name} ({film.spec.name}), {kind} to {amp / 1e3:g} kV"
+    title = f"chain {label} with film {answer.film} ({answer.model}), {history.kind} to {history.amplitude / 1e3:g} kV"
     if args.plot:
         _plot(args.plot, r, title)
-    if args.json:
-        print_json({**r.to_json(), "film": film.name, "model": film.spec.name, "ids": c.ids,
-                    "parameters": c.parameters})
-        return 0
     m = r.theta.shape[1]
-    keep = np.unique(np.linspace(0, len(t) - 1, min(len(t), 25)).astype(int))
+    keep = np.unique(np.linspace(0, len(r.t) - 1, min(len(r.t), 25)).astype(int))
     vk = r.voltage if r.voltage.ndim == 1 else r.voltage[:, 0]
-    print_table(["t s", "voltage kV", *[f"theta{j + 1} deg" for j in range(m)], "tip x mm", "tip y mm", "tip z mm",
-                 "stable"],
-                [[r.t[i], vk[i] / 1e3, *np.degrees(r.theta[i]), *(r.tip_position[i] * 1e3), r.stable[i]] for i in keep],
-                title=f"{title}, initial state {r.initial}")
-    print("t = 0+ (instantaneous): " + ", ".join(_deg(x) for x in r.theta_instantaneous)
-          + "; t -> inf at the last voltage (relaxed moduli): " + ", ".join(_deg(x) for x in r.theta_relaxed))
-    print_flags(r.flags)
+    note = ("t = 0+ (instantaneous): " + ", ".join(_deg(x) for x in r.theta_instantaneous)
+            + "; t -> inf at the last voltage (relaxed moduli): " + ", ".join(_deg(x) for x in r.theta_relaxed))
+    print_result(answer, as_json=args.json, title=f"{title}, initial state {r.initial}", notes=(note,),
+                 headers=["t s", "voltage kV", *[f"theta{j + 1} deg" for j in range(m)], "tip x mm", "tip y mm",
+                          "tip z mm", "stable"],
+                 rows=[[r.t[i], vk[i] / 1e3, *np.degrees(r.theta[i]), *(r.tip_position[i] * 1e3), r.stable[i]]
+                       for i in keep])
     return 0
 
 

@@ -12,9 +12,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     describe_later,
-    print_flags,
-    print_json,
-    print_table,
+    print_result,
 )
 
 
@@ -101,23 +99,16 @@ def run(args: argparse.Namespace) -> int:
         from softbot.interfaces.plots import plot_residuals
 
         plot_residuals(args.plot, meas, c, c.flags)  # the flags as the plot's footer
-    if args.json:
-        print_json(c.to_json())
-        return 0
     from softbot.components.block_defaults import BLOCK_PARAMETERS
     from softbot.units import SI_UNITS
 
-    print_table(["parameter", "start", "fitted", "std. error", "unit"],
-                [[k, c.start[k], c.fitted[k], c.stderr[k], SI_UNITS[BLOCK_PARAMETERS[k][0]] or "1"]
-                 if k in BLOCK_PARAMETERS else [k, c.start[k], c.fitted[k], c.stderr[k], "1"] for k in c.names],
-                title=f"calibration ({c.method}) on {len(meas)} points")
-    if c.exactly_determined:
-        print(f"solved, not fitted: largest residual {c.max_abs_error_deg:.3g} deg; "
-              f"{'solved' if c.converged else 'NOT solved'}; {c.message}")
-    else:
-        print(f"mean absolute error {c.mape_percent:.3g} % (the paper reports 7.34 % on its data), "
-              f"max {c.max_abs_error_deg:.3g} deg; {c.message}")
-    print_flags(c.flags)
-    if args.out is not None:
-        print(f"wrote {args.out}")
+    quality = (f"solved, not fitted: largest residual {c.max_abs_error_deg:.3g} deg; "
+               f"{'solved' if c.converged else 'NOT solved'}; {c.message}") if c.exactly_determined else (
+        f"mean absolute error {c.mape_percent:.3g} % (the paper reports 7.34 % on its data), "
+        f"max {c.max_abs_error_deg:.3g} deg; {c.message}")
+    print_result(c, as_json=args.json, headers=["parameter", "start", "fitted", "std. error", "unit"],
+                 rows=[[k, c.start[k], c.fitted[k], c.stderr[k], SI_UNITS[BLOCK_PARAMETERS[k][0]] or "1"]
+                       if k in BLOCK_PARAMETERS else [k, c.start[k], c.fitted[k], c.stderr[k], "1"] for k in c.names],
+                 title=f"calibration ({c.method}) on {len(meas)} points",
+                 notes=(quality, *((f"wrote {args.out}",) if args.out is not None else ())))
     return 0

@@ -74,11 +74,12 @@ def print_flags(flags: Any) -> None:
 
 def print_result(result: Any, as_json: bool = True, headers: list[str] | None = None,
                  rows: list[list[Any]] | None = None, title: str | None = None, omit: tuple[str, ...] = (),
-                 notes: tuple[str, ...] = (), **extra: Any) -> None:
+                 notes: tuple[str, ...] = (), more: tuple[tuple[list[str], list[list[Any]]], ...] = (),
+                 **extra: Any) -> None:
     """A command's answer, the one way every command prints one. ``as_json``: the result's
     ``to_json()`` (method, converged, flags first) with ``extra`` keys and without ``omit``'s. Else a
-    head of ``method``, ``converged`` and how many ``flags``, the table (``headers``, ``rows``), the
-    ``notes`` on it, then each flag's line."""
+    head of ``method``, ``converged`` and how many ``flags``, the table (``headers``, ``rows``) and
+    ``more`` tables (headers, rows), the ``notes`` on them, then each flag's line."""
     if as_json:
         out = {**result.to_json(), **extra}
         print_json({k: v for k, v in out.items() if k not in omit})
@@ -94,6 +95,8 @@ def print_result(result: Any, as_json: bool = True, headers: list[str] | None = 
     print(f"flags: {len(flags)} (each on its line under the table)" if flags else "flags: none")
     if headers is not None and rows is not None:
         print_table(headers, rows, title=title)
+    for more_headers, more_rows in more:
+        print_table(more_headers, more_rows)
     for line in notes:
         print(line)
     print_flags(flags)

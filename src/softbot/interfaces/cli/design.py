@@ -8,7 +8,7 @@ from typing import Any
 
 from softbot.errors import InputError
 from softbot.interfaces.cli import design_robot
-from softbot.interfaces.cli.common import add_output_options, check_png_path, print_flags, print_json, print_table
+from softbot.interfaces.cli.common import add_output_options, check_png_path, print_result
 
 TARGET_HELP = ('tip target "X,Y,Z UNIT [@ VOLTAGE] [load LOAD] [dir DX,DY,DZ]" in the base frame (chain along +Z, '
                'phi=0 bends toward +X), e.g. "12,0,38mm @ 2kV load 3g"; without @ the voltage is free (searched over '
@@ -130,14 +130,11 @@ def run_chain(args: argparse.Namespace) -> int:
         from softbot.interfaces.plots_design import plot_chain_designs
 
         plot_chain_designs(args.plot, r)
-    if args.json:
-        print_json(r.to_json())
-        return 0
-    _print_chain(r)
+    _print_chain(r, args.json)
     return 0
 
 
-def _print_chain(r: Any) -> None:
+def _print_chain(r: Any, as_json: bool) -> None:
     import numpy as np
 
     rows = []
@@ -148,27 +145,27 @@ def _print_chain(r: Any) -> None:
                      ",".join(f"{v / 1e3:.4g}" for v in d.voltages), d.error * 1e3, d.search_error * 1e3, d.stable])
     head = ["rank", "D/L/lambda1 (mm, mm, -)" if r.custom else "ids (base to tip)", "phi deg", "voltage kV",
             "error mm", "search error mm", "stable"]
-    print_table(head, rows, title=f"design chain: {len(r.targets)} target(s), {r.search} search")
+    notes = []
     if r.search == "exhaustive":
-        print(f"searched all {r.space} chains ({r.evaluated} coupled equilibria) in {r.seconds:.3g} s")
+        notes.append(f"searched all {r.space} chains ({r.evaluated} coupled equilibria) in {r.seconds:.3g} s")
     else:
         gap = "none pruned: the search was exhaustive" if r.pruned == 0 else (
             f"no chain of the space has a search error below {r.bound * 1e3:.4g} mm (rigorous bound), gap "
             f"{r.gap * 1e3:.4g} mm" + (": the best found is the optimum of the search" if r.gap == 0 else ""))
-        print(f"beam search over {r.space} chains ({r.evaluated} coupled equilibria, {r.pruned} prefixes pruned); "
-              f"{gap}; {r.seconds:.3g} s")
+        notes.append(f"beam search over {r.space} chains ({r.evaluated} coupled equilibria, {r.pruned} prefixes "
+                     f"pruned); {gap}; {r.seconds:.3g} s")
         c = r.certificate
         if c is not None:
-            print(f"branch and bound: {c.nodes} prefixes bounded, {c.solved} chains solved; " + (
+            notes.append(f"branch and bound: {c.nodes} prefixes bounded, {c.solved} chains solved; " + (
                 "proven" if c.proven else
                 f"stopped at block {c.stopped_at} (more than --max-nodes prefixes alive): the bound is the one it "
                 "reached"))
-    print("errors are those of the verified forward solve (sweep_chain from 0 V)")
-    for why in r.dropped:
-        print(f"dropped {why}")
+    notes.append("errors are those of the verified forward solve (sweep_chain from 0 V)")
+    notes += [f"dropped {why}" for why in r.dropped]
     if not r.designs:
-        print("no design found with a stable forward solve")
-    print_flags(r.flags)
+        notes.append("no design found with a stable forward solve")
+    print_result(r, as_json=as_json, headers=head, rows=rows, notes=tuple(notes),
+                 title=f"design chain: {len(r.targets)} target(s), {r.search} search")
 
 
 def run_gripper(args: argparse.Namespace) -> int:
@@ -219,20 +216,17 @@ def run_gripper(args: argparse.Namespace) -> int:
         from softbot.interfaces.plots_design import plot_gripper_designs
 
         plot_gripper_designs(args.plot, r)
-    if args.json:
-        print_json(r.to_json())
-        return 0
     rows = [[k + 1, ",".join(map(str, d.ids)), d.n_fingers, np.degrees(d.base_angle), d.base_gap * 1e3,
              d.voltage / 1e3, d.grasp_force, d.required_force, 100 * d.margin,
              ", ".join(f.name for f in d.flags) or "-"] for k, d in enumerate(r.designs)]
-    print_table(["rank", "ids", "fingers", "base angle [deg]", "base gap [mm]", "voltage [kV]", "grasp force [N]",
-                 "required [N]", "margin [%]", "flags"], rows,
-                title=f"design gripper: {mass * 1e3:g} g, {width * 1e3:g} mm, mu={mu:g}, safety {safety:g}")
-    print(f"screened {r.screened} fingers x base angles; {r.verified} forward grasp solves; {r.seconds:.3g} s")
-    print("each design's force is its forward grasp solve on the ramp ending at its voltage")
-    for why in r.rejected:
-        print(f"rejected {why}")
+    notes = [f"screened {r.screened} fingers x base angles; {r.verified} forward grasp solves; {r.seconds:.3g} s",
+             "each design's force is its forward grasp solve on the ramp ending at its voltage"]
+    notes += [f"rejected {why}" for why in r.rejected]
     if not r.designs:
-        print("no candidate holds the object with the asked margin")
-    print_flags(r.flags)  # each kind once, at its worst over the designs shown (per design: --json)
+        notes.append("no candidate holds the object with the asked margin")
+    # the flags: each kind once, at its worst over the designs shown (per design: --json)
+    print_result(r, as_json=args.json, rows=rows, notes=tuple(notes),
+                 headers=["rank", "ids", "fingers", "base angle [deg]", "base gap [mm]", "voltage [kV]",
+                          "grasp force [N]", "required [N]", "margin [%]", "flags"],
+                 title=f"design gripper: {mass * 1e3:g} g, {width * 1e3:g} mm, mu={mu:g}, safety {safety:g}")
     return 0

@@ -105,21 +105,19 @@ def run(args: argparse.Namespace) -> int:
 
         plot_design(result, args.plot)
     if args.json:
-        common.print_json(result.to_json())
+        common.print_result(result)
         return 0
     unit = result.landscape.unit(objective)
     rows: list[list[object]] = [[name, v, u] for name, (v, u) in result.optimum_shown().items()]
     rows.append([f"{objective} ({result.sense})", result.value, unit])
-    common.print_table(["field", "optimum", "unit"], rows, title=f"design: {result.robot}")
+    notes = []
     for r in result.refinements:
         where = ", ".join(f"{f.name}={f.shown(x):.6g}{f.unit}" for f, x in zip(result.free, r.end, strict=True))
-        print(f"refined to {where or 'the choice'}: {objective} = {r.value:.6g} {unit} "
-              f"({r.evaluations} evaluations, {'converged' if r.converged else 'not converged: ' + r.message})")
-    print(f"{result.evaluations} evaluations; converged: {'yes' if result.converged else 'no'}; verified at the "
-          "optimum by the kind's point evaluation")
-    common.print_flags(result.flags)
-    for written in (args.out, args.plot):
-        if written:
-            print(f"wrote {written}")
+        notes.append(f"refined to {where or 'the choice'}: {objective} = {r.value:.6g} {unit} "
+                     f"({r.evaluations} evaluations, {'converged' if r.converged else 'not converged: ' + r.message})")
+    notes.append(f"{result.evaluations} evaluations; verified at the optimum by the kind's point evaluation")
+    notes += [f"wrote {written}" for written in (args.out, args.plot) if written]
+    common.print_result(result, as_json=False, headers=["field", "optimum", "unit"], rows=rows,
+                        title=f"design: {result.robot}", notes=tuple(notes))
     return 0
 

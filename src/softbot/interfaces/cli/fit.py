@@ -28,9 +28,7 @@ from softbot.interfaces.cli.common import (
     FRAME_SET_HELP,
     add_set_option,
     parse_sets,
-    print_flags,
-    print_json,
-    print_table,
+    print_result,
 )
 from softbot.robotfile.document import load_robot_file, with_values
 
@@ -97,27 +95,24 @@ def run(args: argparse.Namespace) -> int:
         if store is not None:
             store.remove()  # the output holds the answer now
     if args.json:
-        print_json(r.to_json())
+        print_result(r)
         return 0
-    print_table(
-        ["parameter", "start (SI)", "fitted (SI)", "std. error (SI)", "unit", "identifiable"],
-        [[n, r.start[n], r.fitted[n], r.stderr[n] if math.isfinite(r.stderr[n]) else None,
-          u or "1", r.identifiable["parameters"][n] if r.identifiable.get("reached", True) else "no (target unreached)"]
-         for n, u in zip(r.names, r.units, strict=True)],
-        title=f"fit ({r.jacobian}); {r.message}",
-    )
-    print_table(
-        ["target", "stated (SI)", "sigma", "model", "residual / sigma"],
-        [[k, v["target"], v["sigma"], v["model"], v["normalised"]] for k, v in r.residuals.items()],
-    )
     idf = r.identifiable
-    print(f"Jacobian rank {idf['rank']} of {idf['n_free']} (condition {idf['condition'] or float('nan'):.3g})")
+    notes = [f"Jacobian rank {idf['rank']} of {idf['n_free']} (condition {idf['condition'] or float('nan'):.3g})"]
     for label, key in (("fixed by the targets", "fixed"), ("left free           ", "free")):
-        for c in idf[key]:
-            print(f"  {label}: {_combo(c['ln_combination'])}  (singular value {c['singular_value']:.3g})")
-    print_flags(r.flags)
+        notes += [f"  {label}: {_combo(c['ln_combination'])}  (singular value {c['singular_value']:.3g})"
+                  for c in idf[key]]
     if args.out is not None:
-        print(f"wrote {args.out}")
+        notes.append(f"wrote {args.out}")
+    print_result(
+        r, as_json=False, title=f"fit ({r.jacobian}); {r.message}", notes=tuple(notes),
+        headers=["parameter", "start (SI)", "fitted (SI)", "std. error (SI)", "unit", "identifiable"],
+        rows=[[n, r.start[n], r.fitted[n], r.stderr[n] if math.isfinite(r.stderr[n]) else None, u or "1",
+               r.identifiable["parameters"][n] if r.identifiable.get("reached", True) else "no (target unreached)"]
+              for n, u in zip(r.names, r.units, strict=True)],
+        more=((["target", "stated (SI)", "sigma", "model", "residual / sigma"],
+               [[k, v["target"], v["sigma"], v["model"], v["normalised"]] for k, v in r.residuals.items()]),),
+    )
     return 0
 
 

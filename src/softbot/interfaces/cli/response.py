@@ -15,9 +15,7 @@ from softbot.interfaces.cli.common import (
     add_output_options,
     add_set_option,
     check_png_path,
-    print_flags,
     print_result,
-    print_table,
 )
 from softbot.interfaces.cli.modes import load_frame_robot
 
@@ -39,7 +37,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from softbot.analyses.frame_response import modal_contributions, response
     from softbot.errors import InputError
     from softbot.robotfile.frame_robot import frequency_range
 
@@ -47,9 +44,11 @@ def run(args: argparse.Namespace) -> int:
     if args.csv is not None and not args.csv.lower().endswith(".csv"):
         raise InputError("--out", f"{args.csv!r} must end in .csv")
     robot = load_frame_robot(args.robot, args.set)
-    freq = robot.frequencies() if args.freq is None else frequency_range(args.freq)
-    loc = response(robot, freq, waveform=args.drive, method=args.method)
-    contrib = modal_contributions(robot, n=4)
+    freq = None if args.freq is None else frequency_range(args.freq)
+    from softbot.studies.frame_dynamics import response
+
+    answer = response(robot, freq, waveform=args.drive, method=args.method)
+    loc, contrib = answer.locomotion, answer.modes
     if args.csv:
         from softbot.interfaces.files import atomic_write_text
 
@@ -58,27 +57,19 @@ def run(args: argparse.Namespace) -> int:
             for f, d, v in zip(loc.freq_hz, loc.displacement_m, loc.speed_m_s, strict=True)
         ]
         atomic_write_text(args.csv, "\n".join(lines) + "\n")
-    if args.json:
-        print_result(loc, modes=contrib)
-    else:
-        edge = "  (at the edge of the range: no peak inside it)" if loc.peak_at_edge else ""
-        step = max(1, len(loc.freq_hz) // 15)
-        print_table(["freq [Hz]", "stroke [um]", "speed [mm/s]"],
-                    [[f, d * 1e6, v * 1e3] for f, d, v in
-                     list(zip(loc.freq_hz, loc.displacement_m, loc.speed_m_s, strict=True))[::step]],
-                    title=f"response: {robot.name}" + (f" (every {step}th frequency)" if step > 1 else ""))
-        print(f"{loc.method}; drive {loc.drive}, amplitude {loc.force_n:.4g} N for the static stroke")
-        print(f"peak speed {loc.peak_speed_m_s * 1e3:.4g} mm/s at {loc.peak_freq_hz:.4g} Hz{edge}")
-        for m in contrib:
-            print(
-                f"  mode {m['mode']}: {m['frequency_hz']:.4g} Hz, {m['symmetry']}, "
-                f"static share of the stroke {m['static_share']:+.3f}"
-            )
-        print_flags(loc.flags)
-        if args.csv:
-            print(f"wrote {args.csv}")
+    edge = "  (at the edge of the range: no peak inside it)" if loc.peak_at_edge else ""
+    step = max(1, len(loc.freq_hz) // 15)
+    notes = (f"drive {loc.drive}, amplitude {loc.force_n:.4g} N for the static stroke",
+             f"peak speed {loc.peak_speed_m_s * 1e3:.4g} mm/s at {loc.peak_freq_hz:.4g} Hz{edge}",
+             *(f"  mode {m['mode']}: {m['frequency_hz']:.4g} Hz, {m['symmetry']}, "
+               f"static share of the stroke {m['static_share']:+.3f}" for m in contrib),
+             *((f"wrote {args.csv}",) if args.csv else ()))
+    print_result(answer, as_json=args.json, headers=["freq [Hz]", "stroke [um]", "speed [mm/s]"],
+                 rows=[[f, d * 1e6, v * 1e3] for f, d, v in
+                       list(zip(loc.freq_hz, loc.displacement_m, loc.speed_m_s, strict=True))[::step]],
+                 title=f"response: {robot.name}" + (f" (every {step}th frequency)" if step > 1 else ""), notes=notes)
     if args.plot:
         from softbot.interfaces.plots_frame import plot_response
 
-        plot_response(args.plot, loc, contrib, title=robot.name)
+        plot_response(args.plot, loc, list(contrib), title=robot.name)
     return 0

@@ -12,9 +12,7 @@ from softbot.interfaces.cli.common import (
     add_device_option,
     add_output_options,
     add_set_option,
-    print_flags,
-    print_json,
-    print_table,
+    print_result,
     select_device,
 )
 from softbot.models.designs import design
@@ -44,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     from softbot.components.dea_block import G
     from softbot.robotfile.block_inputs import check_values
-    from softbot.studies.table import chunked_table
+    from softbot.studies.table import look_up_table
 
     for i in (1, 84):  # validate overrides against both ends of the grid
         D, L, lam = design(i)
@@ -72,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
             resuming("table", len(store.finished()), n, "designs")
     try:
         with cluster(args.workers, args.scheduler) as executor:
-            t = chunked_table(voltages, loads, sets, store=store, chunk=args.chunk, executor=executor)
+            answer = look_up_table(voltages, loads, sets, store=store, chunk=args.chunk, executor=executor)
     except InputError:
         if store is not None and not args.resume and not store.finished():
             store.remove()  # (a scheduler out of reach): no empty store is left to be refused as an interrupted run
@@ -81,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         from softbot.interfaces.sweep_store import interrupted
 
         return interrupted("table", len(store.finished()) if store is not None else 0, "designs", store)
+    t = answer.table
     if args.out:
         from softbot.interfaces import writers
 
@@ -90,52 +89,15 @@ def run(args: argparse.Namespace) -> int:
             writers.write_table_csv(t, args.out)
         if store is not None:
             store.remove()  # the output holds every design now
-    single = voltages.size == 1 and loads.size == 1
     deg = np.degrees(t.theta)
-    if args.json:
-        from softbot.results import header
-
-        print_json(
-            {
-                **header(t),
-                "method": t.method,
-                "parameters": sets,
-                "voltage_kV": t.voltage / 1e3,
-                "load_N": t.load,
-                "theta_deg_layout": "number" if single else "[voltage][load]",
-                "rows": [
-                    {
-                        "id": int(t.ids[i]),
-                        "D_mm": float(t.D[i] * 1e3),
-                        "L_mm": float(t.L[i] * 1e3),
-                        "lambda1": float(t.lambda1[i]),
-                        "theta_deg": float(deg[i, 0, 0]) if single else deg[i],
-                        "valid": bool(t.valid[i].all()) if single else t.valid[i],
-                        "instability_voltage_kV": [None if np.isnan(x) else x / 1e3 for x in t.instability_voltage[i]],
-                    }
-                    for i in range(len(t.ids))
-                ],
-                "out": args.out,
-            }
-        )
-        return 0
-    k_last = len(t.voltage) - 1
+    shown = sorted({0, len(t.voltage) - 1})  # the first and the last voltage
     headers = ["ID", "D mm", "L mm", "lambda1"] + [
-        f"theta deg @ {t.voltage[k] / 1e3:g} kV, {t.load[j] / G * 1e3:.3g} g"
-        for k in sorted({0, k_last})
-        for j in range(len(t.load))
+        f"theta deg @ {t.voltage[k] / 1e3:g} kV, {t.load[j] / G * 1e3:.3g} g" for k in shown for j in range(len(t.load))
     ]
-    rows = [
-        [int(t.ids[i]), t.D[i] * 1e3, t.L[i] * 1e3, t.lambda1[i]]
-        + [deg[i, k, j] for k in sorted({0, k_last}) for j in range(len(t.load))]
-        for i in range(len(t.ids))
-    ]
-    print_table(headers, rows, title="look-up table (lambda1*lambda2 = 2.5)")
-    if not t.valid.all():
-        print(f"{int((~t.valid).sum())} point(s) have no stable equilibrium on the branch from 0 V (shown as -)")
-    if t.above_breakdown.any():
-        print(f"{int(t.above_breakdown.sum())} point(s) have a film field above breakdown strength (flagged)")
-    print_flags(f for f in t.flags if f.name not in ("film_breakdown",))
-    if args.out:
-        print(f"wrote {args.out}")
+    rows = [[int(t.ids[i]), t.D[i] * 1e3, t.L[i] * 1e3, t.lambda1[i]]
+            + [deg[i, k, j] for k in shown for j in range(len(t.load))] for i in range(len(t.ids))]
+    notes = ((f"{int((~t.valid).sum())} point(s) have no stable equilibrium on the branch from 0 V (shown as -)",)
+             if not t.valid.all() else ()) + ((f"wrote {args.out}",) if args.out else ())
+    print_result(answer, as_json=args.json, headers=headers, rows=rows, title="look-up table (lambda1*lambda2 = 2.5)",
+                 notes=notes, out=args.out)
     return 0

@@ -91,25 +91,6 @@ def _int(fields: Fields, name: str, field: str, default: int | None) -> int | No
         raise InputError(field, f"must be a whole number, got {v!r}") from None
 
 
-# The command line's small readers, restated here because softbot.interfaces.cli starts this server (the
-# package imports no module of the CLI: no import cycle); tests/test_serve.py holds their refusals equal.
-def _amplitude(voltage: str | None, amplitude: str | None, unit: str) -> float | None:
-    """``--voltage`` or ``--amplitude`` of ``softbot walk`` (its ``_amplitude``)."""
-    from softbot.units import parse_quantity
-
-    if voltage is not None and amplitude is not None:
-        raise InputError("--voltage", "give --voltage or --amplitude, not both")
-    text, field = (voltage, "--voltage") if voltage is not None else (amplitude, "--amplitude")
-    if text is None:
-        return None
-    if field == "--voltage" and unit != "V":
-        raise InputError("--voltage", f"this robot's actuator is driven in {unit}; use --amplitude")
-    a = parse_quantity(text, "voltage" if unit == "V" else "force", field)
-    if not a >= 0:
-        raise InputError(field, f"is an amplitude and must be >= 0, got {text!r}")
-    return a
-
-
 def _block_overrides(fields: Fields) -> dict[str, float]:
     from softbot.robotfile.block_inputs import parse_overrides
 
@@ -233,17 +214,10 @@ def grasp(fields: Fields) -> dict[str, Any]:
 
 
 def _frame_robot(path: Path, fields: Fields) -> Any:
-    """A frame robot file with ``--set`` applied (``softbot modes``'s ``load_frame_robot``)."""
-    from softbot.robotfile.document import load_robot_file, with_values
-    from softbot.studies.kinds import check_kind
+    """A frame robot file with ``--set`` applied (the reader ``softbot modes`` and ``response`` use)."""
+    from softbot.robotfile.frame_robot import read_frame_file
 
-    doc = with_values(load_robot_file(path), parse_sets(_sets(fields)))
-    if doc.get("kind") != "frame":
-        check_kind(doc)
-        raise InputError("kind", f'this command needs a frame robot (kind = "frame"), got {doc.get("kind")!r}')
-    from softbot.robotfile.frame_robot import load
-
-    return load(doc)
+    return read_frame_file(path, parse_sets(_sets(fields)))
 
 
 def _frame_view(model: Any) -> dict[str, Any]:
@@ -259,48 +233,34 @@ def _frame_view(model: Any) -> dict[str, Any]:
 
 
 def modes(path: Path, fields: Fields) -> dict[str, Any]:
-    """``softbot modes ROBOT.toml --n .. [--set ..] --json`` (the FEM modes)."""
-    import dataclasses
-
+    """``softbot modes ROBOT.toml --n .. [--set ..] --json`` (the FEM modes: the command's entry)."""
     import numpy as np
 
-    from softbot.analyses.frame_envelope import gravity_flags
-    from softbot.analyses.modal_reduction import is_free
-    from softbot.analyses.modes import MechanismError, free_modes
-    from softbot.analyses.modes import modes as modes_of
+    from softbot.studies.frame_dynamics import modes as modes_of
 
     n = _int(fields, "n", "--n", 5)
     assert n is not None
     if n < 1:
         raise InputError("--n", "must be at least 1")
     robot = _frame_robot(path, fields)
-    try:
-        res = modes_of(robot.model, n=n)
-        res = dataclasses.replace(res, flags=res.flags + gravity_flags(robot.model))
-    except MechanismError:
-        if not is_free(robot.model):
-            raise
-        res = free_modes(robot.model, n=n)
+    res = modes_of(robot, n=n)
     shapes = [np.column_stack([s[0::3], s[1::3]]) for s in np.asarray(res.shapes)]
     view = {**_frame_view(robot.model), "shapes": shapes, "name": robot.name}
     return _reply(res.to_json(), view)
 
 
 def response(path: Path, fields: Fields) -> dict[str, Any]:
-    """``softbot response ROBOT.toml [--freq ..] [--drive ..] [--set ..] --json``."""
-    from softbot.analyses.frame_response import modal_contributions
-    from softbot.analyses.frame_response import response as response_of
+    """``softbot response ROBOT.toml [--freq ..] [--drive ..] [--set ..] --json`` (the command's entry)."""
     from softbot.robotfile.frame_robot import frequency_range
+    from softbot.studies.frame_dynamics import response as response_of
 
     drive = _text(fields, "drive")
     if drive not in (None, "sine", "square"):
         raise InputError("--drive", f"must be sine or square, got {drive!r}")
     robot = _frame_robot(path, fields)
     text = _text(fields, "freq")
-    freq = robot.frequencies() if text is None else frequency_range(text)
-    loc = response_of(robot, freq, waveform=drive, method="modal")
-    contrib = modal_contributions(robot, n=4)
-    return _reply({**loc.to_json(), "modes": contrib}, {"name": robot.name})
+    answer = response_of(robot, None if text is None else frequency_range(text), waveform=drive, method="modal")
+    return _reply(answer.to_json(), {"name": robot.name})
 
 
 def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | None = None,
@@ -312,11 +272,10 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
     between chunks (a chunk under way runs to its end; then ``Cancelled`` is raised)."""
     import numpy as np
 
-    from softbot import validity
     from softbot.analyses import gait
     from softbot.robotfile.document import kind_name, load_robot_file, with_values
+    from softbot.robotfile.walker import read_amplitude, read_frequencies
     from softbot.studies.walking import load
-    from softbot.units import parse_range
 
     tell = progress or (lambda f, t: None)
     cycles = _int(fields, "cycles", "--cycles", None)
@@ -325,21 +284,13 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
         raise InputError("--cycles", f"must be a whole number from 2 to 100000, got {cycles}")
     if steps is not None and not 20 <= steps <= 100_000:
         raise InputError("--steps", f"must be a whole number from 20 to 100000, got {steps}")
-    freqs = None
-    ftext = _text(fields, "freq")
-    if ftext is not None:
-        freqs = parse_range(ftext, "frequency", "--freq")
-        if freqs.size == 0:
-            raise InputError("--freq", f"no frequencies in {ftext!r}")
-        validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
-        if freqs.size > 2000:
-            raise InputError("--freq", f"{freqs.size} frequencies; at most 2000")
+    freqs = read_frequencies(_text(fields, "freq"))  # the readers softbot walk uses (robotfile.walker)
     doc = with_values(load_robot_file(path), parse_sets(_sets(fields)))
     if kind_name(doc) != "walker":  # decided where the file is read (robotfile.document.kind_name)
         raise InputError("walk", f"{path.name} has no [walk] table: it is not a walking robot")
     tell(0.0, "preparing the modal basis")
     robot = load(doc)
-    amp = _amplitude(_text(fields, "voltage"), _text(fields, "amplitude"), robot.amplitude_unit)
+    amp = read_amplitude(_text(fields, "voltage"), _text(fields, "amplitude"), robot.amplitude_unit)
     amp = robot.amplitude if amp is None else amp
     p = gait.prepare(robot)
     measure = gait.measured_cycles(robot, cycles)
