@@ -233,3 +233,42 @@ def _example(dimension: str) -> str:
         "mass_per_length": "'0.03 kg/m'",
         "inertia": "'1e-6 kg*m^2'",
     }[dimension]
+
+
+def _as_text(value: Any) -> str:
+    """A robot file's value as the text a flag takes: "0.31 mm", 2.1 -> "2.1", a list -> "a, b, c"."""
+    if isinstance(value, list):
+        return ", ".join(_as_text(v) for v in value)
+    return str(value)
+
+
+def voltage_ramp(text: Any, field: str = "--voltage") -> np.ndarray:
+    """Voltages (V) of a ramp, a value or a list (a flag's text or a robot file's value), all >= 0 and
+    increasing."""
+    import numpy as np
+
+    v = parse_range(_as_text(text), "voltage", field)
+    if np.any(v < 0):
+        raise InputError(field, f"voltages must be >= 0, got {text!r}")
+    if np.any(np.diff(v) <= 0):
+        raise InputError(field, f"voltages must increase along the ramp, got {text!r}")
+    return v
+
+
+def tip_loads(text: Any, field: str = "--load") -> np.ndarray:
+    """Tip loads as masses ("1,3,6g": their weights) or forces ("0.01,0.03N"), in newtons, each >= 0."""
+    import numpy as np
+
+    text = _as_text(text)
+    try:
+        vals = parse_range(text, "mass", field) * G
+    except InputError:
+        try:
+            vals = parse_range(text, "force", field)
+        except InputError:
+            raise InputError(
+                field, f"cannot read {text!r} as masses (e.g. '3g', '1,3,6g') or forces ('0.03N')"
+            ) from None
+    if np.any(vals < 0):
+        raise InputError(field, f"loads must be >= 0, got {text!r}")
+    return vals

@@ -17,9 +17,8 @@ import numpy as np
 
 from softbot import validity
 from softbot.components import dea_block as blk
-from softbot.components.block_defaults import PAPER_DEFAULTS
+from softbot.components.block_defaults import PAPER_DEFAULTS, envelope_inputs
 from softbot.results import Flag
-from softbot.robotfile.block_inputs import envelope_inputs
 
 _tension = jax.jit(jax.vmap(blk.net_film_tension, in_axes=(0, 0, None)))
 _field = jax.jit(jax.vmap(blk.field_in_film, in_axes=(0, 0, None)))

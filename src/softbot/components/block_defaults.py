@@ -4,6 +4,7 @@ them; its docstring gives the reasoning behind each value)."""
 
 from __future__ import annotations
 
+from softbot import validity
 from softbot.units import G  # noqa: F401  (block modules and the CLI read it from here)
 
 
@@ -58,3 +59,16 @@ BLOCK_PARAMETERS: dict[str, tuple[str, str]] = {
     "eps_r": ("dimensionless", "film dielectric constant"),
     "E_breakdown": ("field", "film breakdown field (flag only)"),
 }
+
+
+def envelope_inputs(values: dict[str, float]) -> dict[str, float]:
+    """A block's input quantities of its validity envelope (``data/validity/blocks.toml``), SI: its values
+    (``values`` over the paper's defaults) as the envelope names them (what a read checks, and an answer's flags)."""
+    v = {**PAPER_DEFAULTS, **values}
+    lam2 = v["lambda2"] if v.get("lambda2") is not None else v["stretch_product"] / v["lambda1"]
+    return {
+        "rod_diameter": v["D"], "cap_bore": validity.cap_bore(v["d_cap"], v["h"]), "free_length": v["L"],
+        "film_thickness": v["t0"], "block_mass": v["block_mass"], "lambda1": v["lambda1"], "lambda2": lam2,
+        "slenderness": validity.slenderness(v["L"], v["D"]),
+        "cap_fraction": validity.cap_fraction(v["L"], v["L_rigid"]),
+    }

@@ -12,6 +12,7 @@ from pydantic import Field, ValidationError
 
 from softbot import validity
 from softbot.components.block_defaults import BLOCK_PARAMETERS, PAPER_DEFAULTS
+from softbot.components.block_defaults import envelope_inputs as envelope_inputs  # where its callers knew it
 from softbot.errors import InputError
 from softbot.robotfile.base import Strict, input_error
 from softbot.units import parse_quantity
@@ -67,18 +68,6 @@ def check_values(values: dict[str, float], where: str = "") -> dict[str, float]:
 # The block parameter each envelope quantity comes from (a refusal names it).
 ENVELOPE_FIELDS = {"rod_diameter": "D", "free_length": "L", "film_thickness": "t0", "block_mass": "block_mass",
                    "lambda1": "lambda1", "lambda2": "lambda2", "slenderness": "L", "cap_fraction": "L_rigid"}
-
-
-def envelope_inputs(values: dict[str, float]) -> dict[str, float]:
-    """A block's input quantities of its validity envelope (``data/validity/blocks.toml``), SI."""
-    v = {**PAPER_DEFAULTS, **values}
-    lam2 = v["lambda2"] if v.get("lambda2") is not None else v["stretch_product"] / v["lambda1"]
-    return {
-        "rod_diameter": v["D"], "cap_bore": validity.cap_bore(v["d_cap"], v["h"]), "free_length": v["L"],
-        "film_thickness": v["t0"], "block_mass": v["block_mass"], "lambda1": v["lambda1"], "lambda2": lam2,
-        "slenderness": validity.slenderness(v["L"], v["D"]),
-        "cap_fraction": validity.cap_fraction(v["L"], v["L_rigid"]),
-    }
 
 
 def parse_overrides(sets: dict[str, str], allowed: dict[str, tuple[str, str]] | None = None,

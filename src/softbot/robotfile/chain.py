@@ -37,12 +37,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from softbot.components.block_defaults import G
 from softbot.errors import InputError
 from softbot.models.designs import design, parse_ids
 from softbot.robotfile.base import Q, Strict, validate
 from softbot.robotfile.block_inputs import check_values, parse_overrides
 from softbot.units import parse_quantity, parse_range
+from softbot.units import tip_loads as tip_loads  # the block readers: softbot.units
+from softbot.units import voltage_ramp as voltage_ramp
 
 if TYPE_CHECKING:
     import numpy as np
@@ -122,37 +123,6 @@ class GripperInputs:
 
 
 # ----------------------------------------------------------------------------------- the pieces
-def voltage_ramp(text: Any, field: str = "--voltage") -> np.ndarray:
-    """Voltages (V) of a ramp, a value or a list, all >= 0 and increasing."""
-    import numpy as np
-
-    v = parse_range(_text(text), "voltage", field)
-    if np.any(v < 0):
-        raise InputError(field, f"voltages must be >= 0, got {text!r}")
-    if np.any(np.diff(v) <= 0):
-        raise InputError(field, f"voltages must increase along the ramp, got {text!r}")
-    return v
-
-
-def tip_loads(text: Any, field: str = "--load") -> np.ndarray:
-    """Tip loads as masses ("1,3,6g": their weights) or forces ("0.01,0.03N"), in newtons."""
-    import numpy as np
-
-    text = _text(text)
-    try:
-        vals = parse_range(text, "mass", field) * G
-    except InputError:
-        try:
-            vals = parse_range(text, "force", field)
-        except InputError:
-            raise InputError(
-                field, f"cannot read {text!r} as masses (e.g. '3g', '1,3,6g') or forces ('0.03N')"
-            ) from None
-    if np.any(vals < 0):
-        raise InputError(field, f"loads must be >= 0, got {text!r}")
-    return vals
-
-
 def tip_force(text: Any, field: str = "--force") -> np.ndarray:
     force = parse_range(_text(text), "force", field)
     if force.size != 3:
@@ -355,17 +325,18 @@ def read_block(given: dict[str, str], sets: dict[str, str], voltage: str, load: 
     """``softbot block``'s inputs read in one place: ``given`` the rod and stretch (``--D``, ``--L``,
     ``--lambda1`` as typed), ``sets`` the ``--set`` overrides, the ramp and one tip load (a mass or a
     force); each refusal names its flag."""
+    overrides = parse_overrides(sets)
     values = {
         "D": parse_quantity(given["D"], "length", "--D"),
         "L": parse_quantity(given["L"], "length", "--L"),
         "lambda1": parse_quantity(given["lambda1"], "dimensionless", "--lambda1"),
+        **overrides,
     }
-    values.update(parse_overrides(sets))
-    check_values(values)
     voltages = voltage_ramp(voltage)
     loads = tip_loads(load)
     if loads.size != 1:
         raise InputError("--load", "block takes one load; use `softbot table` for several")
+    check_values(values)  # the block against its envelope, once every flag is read
     return BlockInputs(values=values, voltages=voltages, load=float(loads[0]))
 
 

@@ -132,9 +132,9 @@ def _foot(i: int, f: FootSpec, q: Quantities) -> Foot:
 def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str = "") -> WalkingRobot:
     """The walking robot of a validated frame document (``model`` assembled from it).
 
-    The file is read first, all of it (its tables, their units, the feet's friction, the engine's
-    values), and only then held against the model (the feet's nodes, the actuator's load vector): a
-    bad field is refused before any model work, and the reading goes down the layers once."""
+    The reading goes down the layers once: the file's tables and their units first, then what they
+    mean on the model (the feet on their nodes, the actuator's load vector), the engine's values
+    (contact law, waveform), the frequency's envelope, and last the feet's measured friction."""
     if kind_name(doc) != "walker":
         raise InputError("walk", "this robot file has no [walk] table (actuator, amplitude, frequency)")
     acts = [validate(ActuatorSpec, a, f"actuators[{i}]") for i, a in enumerate(doc.get("actuators", []))]
@@ -164,11 +164,7 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
     if not jh > 0:
         raise InputError("walk.jump_height", "must be positive")
     bonded = _bonded(act, doc, q) if patch else None
-    feet = tuple(_foot(i, f, q) for i, f in enumerate(feet_specs))
-    validity.FRAME.check({"drive_frequency": freq}, {"drive_frequency": "walk.frequency"})
-    settings = WalkSettings(elastic_modes=ws.elastic_modes, contact=contact_law_of(ws.contact, e, kc),
-                            cycles=ws.cycles, measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle)
-    _stand(model, feet)
+    _stand(model, [f.node for f in feet_specs])
     where = f"actuators.{act.name}"
     patch_info = None
     if bonded is not None:
@@ -180,6 +176,10 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
                       "material": act.material, "d31": c["d31"], "Y": c["Y"]}
     else:
         vec = pair_vector(model, act.between, f"{where}.between")
+    settings = WalkSettings(elastic_modes=ws.elastic_modes, contact=contact_law_of(ws.contact, e, kc),
+                            cycles=ws.cycles, measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle)
+    validity.FRAME.check({"drive_frequency": freq}, {"drive_frequency": "walk.frequency"})
+    feet = tuple(_foot(i, f, q) for i, f in enumerate(feet_specs))  # last: the measured friction data
     return WalkingRobot(
         name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit="V" if patch else "N",
         frequency=freq, waveform=waveform_of(ws.waveform), feet=feet, settings=settings, jump_height=jh,
@@ -213,19 +213,19 @@ def _bonded(act: ActuatorSpec, doc: dict[str, Any], q: Quantities) -> tuple[Any,
     return patch_of(act, q, where), base, width, thickness
 
 
-def _stand(model: FrameModel, feet: tuple[Foot, ...]) -> None:
+def _stand(model: FrameModel, nodes: list[str]) -> None:
     """Every foot a node of the model, all on the ground (at the lowest foot's height)."""
     ys = []
-    for i, f in enumerate(feet):
+    for i, node in enumerate(nodes):
         try:
-            ys.append(float(model.xy[model.node_index(f.node), 1]))
+            ys.append(float(model.xy[model.node_index(node), 1]))
         except InputError:
-            raise InputError(f"feet[{i}].node", f"no node named {f.node!r}") from None
+            raise InputError(f"feet[{i}].node", f"no node named {node!r}") from None
     low = min(ys)
     scale = float(np.ptp(model.xy[:, 0]) + np.ptp(model.xy[:, 1])) or 1.0
-    for f, y in zip(feet, ys, strict=True):
+    for node, y in zip(nodes, ys, strict=True):
         if y - low > 1e-9 * scale:
-            raise InputError("feet", f"every foot must touch the ground: {f.node} is "
+            raise InputError("feet", f"every foot must touch the ground: {node} is "
                                      f"{1e3 * (y - low):.3g} mm above the lowest foot")
 
 
@@ -284,46 +284,39 @@ def read_walk(path: str, sets: dict[str, str], request: WalkRequest) -> tuple[Wa
     its flag or field (the file must be a walking robot's: a frame with a ``[walk]`` table)."""
     if request.voltage is not None and request.amplitude is not None:
         raise InputError("--voltage", "give --voltage or --amplitude, not both")
-    freqs = read_frequencies(request.freq)
     doc = with_values(load_robot_file(path), sets)
     if kind_name(doc) != "walker":
         raise InputError("walk", f"{path} has no [walk] table: it is not a walking robot")
     robot = load_walking_robot(doc)
-    amp = read_amplitude(request.voltage, request.amplitude, robot.amplitude_unit)
+    freqs, amp = read_drive(request.freq, request.voltage, request.amplitude, robot.amplitude_unit)
     return robot, WalkOptions(frequencies=freqs, amplitude=robot.amplitude if amp is None else amp,
                               cycles=request.cycles, steps_per_cycle=request.steps_per_cycle,
                               trajectories=request.trajectories)
 
 
-def read_frequencies(text: str | None) -> np.ndarray | None:
-    """``--freq`` of ``softbot walk`` (and the explorer's): one drive frequency or a range, each in the
-    frame's envelope, at most ``MAX_FREQUENCIES``; None for the file's."""
-    from softbot.units import parse_range
-
-    if text is None:
-        return None
-    freqs = parse_range(text, "frequency", "--freq")
-    if freqs.size == 0:
-        raise InputError("--freq", f"no frequencies in {text!r}")
-    validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
-    if freqs.size > MAX_FREQUENCIES:
-        raise InputError("--freq", f"{freqs.size} frequencies; at most {MAX_FREQUENCIES}")
-    return freqs
-
-
-def read_amplitude(voltage: str | None, amplitude: str | None, unit: str) -> float | None:
-    """``--voltage`` or ``--amplitude`` of ``softbot walk`` (and the explorer's) for an actuator driven in
-    ``unit`` ("V" or "N"); None when neither is given (the file's amplitude)."""
-    from softbot.units import parse_quantity
+def read_drive(freq: str | None, voltage: str | None, amplitude: str | None,
+               unit: str) -> tuple[np.ndarray | None, float | None]:
+    """``--freq`` and ``--voltage`` or ``--amplitude`` of ``softbot walk`` (and the explorer's) for an actuator
+    driven in ``unit`` ("V" or "N"): the drive frequencies (one, or a range, each in the frame's envelope, at
+    most ``MAX_FREQUENCIES``) and the amplitude, each None where not given (the file's)."""
+    from softbot.units import parse_quantity, parse_range
 
     if voltage is not None and amplitude is not None:
         raise InputError("--voltage", "give --voltage or --amplitude, not both")
+    freqs = None
+    if freq is not None:
+        freqs = parse_range(freq, "frequency", "--freq")
+        if freqs.size == 0:
+            raise InputError("--freq", f"no frequencies in {freq!r}")
+        validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
+        if freqs.size > MAX_FREQUENCIES:
+            raise InputError("--freq", f"{freqs.size} frequencies; at most {MAX_FREQUENCIES}")
     text, field = (voltage, "--voltage") if voltage is not None else (amplitude, "--amplitude")
     if text is None:
-        return None
+        return freqs, None
     if field == "--voltage" and unit != "V":
         raise InputError("--voltage", f"this robot's actuator is driven in {unit}; use --amplitude")
     a = parse_quantity(text, "voltage" if unit == "V" else "force", field)
     if not a >= 0:
         raise InputError(field, f"is an amplitude and must be >= 0, got {text!r}")
-    return float(a)
+    return freqs, float(a)

@@ -49,7 +49,8 @@ def block(inputs: BlockInputs) -> BlockAnswer:
     return BlockAnswer(inputs=inputs, bend=r, flags=flags)
 
 
-def creep(inputs: BlockInputs, film_path: str, history: VoltageHistory, initial: str = "relaxed") -> CreepAnswer:
+def creeping_block(inputs: BlockInputs, film_path: str, history: VoltageHistory,
+                   initial: str = "relaxed") -> CreepAnswer:
     """The block of ``inputs`` with the fitted creeping film of ``film_path`` (``softbot material fit``)
     along ``history``: its bend in time, from a ``relaxed`` or a ``fresh`` film."""
     from softbot.analyses.block_creep import creep_block, voltage_history

@@ -45,10 +45,11 @@ from scipy.optimize import least_squares
 from softbot import validity
 from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
+from softbot.components.block_defaults import envelope_inputs
 from softbot.errors import InputError
 from softbot.models import single_block as sb
 from softbot.results import Flag, dataset_attrs, header, json_ready
-from softbot.robotfile.block_inputs import check_values, envelope_inputs
+from softbot.robotfile.block_inputs import check_values
 from softbot.studies.measurements import Measurements
 from softbot.studies.sweep import PointStore
 

@@ -59,7 +59,8 @@ def chain(inputs: ChainInputs, built: Chain | None = None) -> ChainAnswer:
                        flags=block_flags(inputs.values, r.voltage, load, r.theta, r.field))
 
 
-def creep(inputs: ChainInputs, film_path: str, history: VoltageHistory, initial: str = "relaxed") -> CreepAnswer:
+def creeping_chain(inputs: ChainInputs, film_path: str, history: VoltageHistory,
+                   initial: str = "relaxed") -> CreepAnswer:
     """``softbot chain ... --film``: the chain of ``inputs``, its every block's film the fitted creeping law
     of ``film_path`` (``softbot material fit``), along ``history``: its bend in time."""
     from softbot.analyses.block_creep import voltage_history

@@ -43,9 +43,9 @@ def run_creep(args: argparse.Namespace, inputs: Any) -> int:
     history = _read_history(args)
     import numpy as np
 
-    from softbot.studies.block import creep
+    from softbot.studies.block import creeping_block
 
-    answer = creep(inputs, args.film, history, initial=args.film_state)
+    answer = creeping_block(inputs, args.film, history, initial=args.film_state)
     r = answer.creep
     if args.plot:
         _plot(args.plot, r, f"block with film {answer.film} ({answer.model}), {history.kind} to "
@@ -68,9 +68,9 @@ def run_chain_creep(args: argparse.Namespace, c: Any) -> int:
     history = _read_history(args)
     import numpy as np
 
-    from softbot.studies.chain import creep
+    from softbot.studies.chain import creeping_chain
 
-    answer = creep(c, args.film, history, initial=args.film_state)
+    answer = creeping_chain(c, args.film, history, initial=args.film_state)
     r = answer.creep
     label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
     title = f"chain {label} with film {answer.film} ({answer.model}), {history.kind} to {history.amplitude / 1e3:g} kV"

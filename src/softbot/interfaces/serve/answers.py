@@ -274,7 +274,7 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
 
     from softbot.analyses import gait
     from softbot.robotfile.document import kind_name, load_robot_file, with_values
-    from softbot.robotfile.walker import read_amplitude, read_frequencies
+    from softbot.robotfile.walker import read_drive
     from softbot.studies.walking import load
 
     tell = progress or (lambda f, t: None)
@@ -284,13 +284,13 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
         raise InputError("--cycles", f"must be a whole number from 2 to 100000, got {cycles}")
     if steps is not None and not 20 <= steps <= 100_000:
         raise InputError("--steps", f"must be a whole number from 20 to 100000, got {steps}")
-    freqs = read_frequencies(_text(fields, "freq"))  # the readers softbot walk uses (robotfile.walker)
     doc = with_values(load_robot_file(path), parse_sets(_sets(fields)))
     if kind_name(doc) != "walker":  # decided where the file is read (robotfile.document.kind_name)
         raise InputError("walk", f"{path.name} has no [walk] table: it is not a walking robot")
     tell(0.0, "preparing the modal basis")
     robot = load(doc)
-    amp = read_amplitude(_text(fields, "voltage"), _text(fields, "amplitude"), robot.amplitude_unit)
+    freqs, amp = read_drive(_text(fields, "freq"), _text(fields, "voltage"), _text(fields, "amplitude"),
+                            robot.amplitude_unit)  # the reader softbot walk uses (robotfile.walker)
     amp = robot.amplitude if amp is None else amp
     p = gait.prepare(robot)
     measure = gait.measured_cycles(robot, cycles)
