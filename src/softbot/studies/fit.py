@@ -47,12 +47,14 @@ Every model evaluation (parameters -> outputs, parameters -> Jacobian columns) g
 ``Memo`` keyed by the exact parameter values. Given a store (``--out``, ``--resume``), each one is kept
 there as it is computed; a resumed fit replays the optimizer from the start, answering every evaluation
 it finds in the memo, so it takes the same steps to the same result without computing one twice.
+
+The fit's inputs (outputs, parameters, targets) are ``softbot.studies.fit_inputs``, its derivatives and
+identifiability report ``softbot.studies.fit_jacobian``; each name stays importable from here.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -61,181 +63,27 @@ import numpy as np
 
 from softbot.errors import InputError
 from softbot.results import Flag, dataset_attrs, header, json_ready
-from softbot.robotfile.document import resolve_name, with_values
-from softbot.robotfile.frame_robot import load as load_frame_robot
-from softbot.studies.frame_answers import static_parts
-from softbot.studies.kinds import kind_of, output_named
+from softbot.studies.fit_inputs import OutputInfo as OutputInfo
+from softbot.studies.fit_inputs import Parameter as Parameter
+from softbot.studies.fit_inputs import Target as Target
+from softbot.studies.fit_inputs import evaluate as evaluate
+from softbot.studies.fit_inputs import output_info as output_info
+from softbot.studies.fit_inputs import parameter as parameter
+from softbot.studies.fit_inputs import parse_target as parse_target
+from softbot.studies.fit_inputs import with_parameters as with_parameters
+from softbot.studies.fit_jacobian import FD_STEP as FD_STEP
+from softbot.studies.fit_jacobian import FREE_TOL as FREE_TOL
+from softbot.studies.fit_jacobian import RANK_ATOL as RANK_ATOL
+from softbot.studies.fit_jacobian import RANK_RTOL as RANK_RTOL
+from softbot.studies.fit_jacobian import identifiability as identifiability
+from softbot.studies.fit_jacobian import jacobian_fd as jacobian_fd
+from softbot.studies.fit_jacobian import jacobian_implicit as jacobian_implicit
 from softbot.studies.sweep import PointStore
-from softbot.units import Q_, SI_UNITS, parse_quantity
 
 if TYPE_CHECKING:
     import xarray as xr
 
-RANK_RTOL = 1e-5  # below this fraction of the largest: at the noise of the static solves (~1e-6)
-RANK_ATOL = 1e-3  # ... or below this (weighted): a factor e along it moves the targets < 0.001 σ
-FREE_TOL = 1e-3
-FD_STEP = 1e-4
 BOUND = 100.0  # a fitted parameter stays within a factor 100 of its start value
-
-
-# ------------------------------------------------------------------------------------------ outputs
-@dataclass(frozen=True)
-class OutputInfo:
-    group: str  # the robot kind whose output it is
-    unit: str  # the output's own unit (softbot.studies.kinds); the fit works in SI
-    description: str
-    name: str = ""  # the kind's name for it (a target may be written with an alias: f1 for f1_hz)
-
-    @property
-    def dimension(self) -> str:
-        """The dimension ``parse_quantity`` reads a target of this output in ("" where none fits)."""
-        if not self.unit:
-            return "dimensionless"
-        for dim, si in SI_UNITS.items():
-            if si and Q_(1.0, si).dimensionality == Q_(1.0, self.unit).dimensionality:
-                return dim
-        return ""
-
-
-def output_info(name: str) -> OutputInfo:
-    """What an output name (or alias) means, from the registry of kinds (InputError for an unknown one)."""
-    kind, o = output_named(name)
-    return OutputInfo(kind.name, o.unit, o.description, o.canonical(name))
-
-
-# the outputs with exact derivatives (jacobian_implicit): the modes and the static drive
-_MODE = re.compile(r"^f(\d+)_hz$")
-_STATIC = ("drive_force_n", "drive_stiffness", "modal_mass")
-
-
-def _implicit(name: str) -> bool:
-    info = output_info(name)
-    return info.group in ("frame", "walker") and (_MODE.match(info.name) is not None or info.name in _STATIC)
-
-
-def _frame_robot(doc: dict[str, Any]) -> Any:
-    return load_frame_robot(doc)
-
-
-def _n_modes(names: Sequence[str]) -> int:
-    canon = [output_info(n).name for n in names]
-    ks = [int(m.group(1)) for n in canon if (m := _MODE.match(n))]
-    if "modal_mass" in canon:
-        ks.append(1)
-    return max(ks) if ks else 0
-
-
-def evaluate(doc: dict[str, Any], names: Sequence[str]) -> dict[str, float]:
-    """The named outputs (SI) of one robot document: its kind's outputs, each converted from its own
-    unit (``theta1_deg`` in rad, ``speed_mm_s`` in m/s)."""
-    kind = kind_of(doc)
-    for n in names:
-        other, _ = output_named(n)
-        if not any(o.matches(n) for o in kind.outputs):
-            raise InputError("--target", f"{n!r} is an output of a {other.name} robot ({other.description}); "
-                             f"this robot file is a {kind.name} robot")
-    out = kind.evaluate(doc, names)
-    res: dict[str, float] = {}
-    for n in names:
-        v = float(out[n])
-        if not math.isfinite(v):
-            raise InputError("--target", f"{n}: this robot has no finite value of it ({kind.output(n).description})")
-        res[n] = v * kind.output(n).si_factor()
-    return res
-
-
-# --------------------------------------------------------------------------------------- parameters
-@dataclass(frozen=True)
-class Parameter:
-    name: str  # as given
-    path: str  # dotted path in the document
-    value: float  # SI (base units), as in the file
-    unit: str  # pint base-unit string ("" for a plain number)
-
-
-def parameter(doc: dict[str, Any], name: str) -> Parameter:
-    try:
-        path = resolve_name(doc, name)
-    except InputError as exc:
-        raise InputError(f"--free {name}", exc.message) from None
-    node: Any = doc
-    for key in path.split("."):
-        node = node[key]
-    if isinstance(node, bool):
-        raise InputError(f"--free {name}", f"field {path} is not numeric")
-    if isinstance(node, int | float):
-        return Parameter(name, path, float(node), "")
-    try:
-        q: Any = Q_(str(node)).to_base_units()
-    except Exception:
-        raise InputError(f"--free {name}", f"field {path} = {node!r} is not a quantity") from None
-    return Parameter(name, path, float(q.magnitude), str(q.units) if not q.dimensionless else "")
-
-
-def _text(p: Parameter, v: float) -> Any:
-    return float(v) if not p.unit else f"{float(v)!r} {p.unit}"
-
-
-def with_parameters(doc: dict[str, Any], params: Sequence[Parameter], values: Sequence[float]) -> dict[str, Any]:
-    return with_values(doc, {p.path: _text(p, v) for p, v in zip(params, values, strict=True)})
-
-
-# ------------------------------------------------------------------------------------------ targets
-@dataclass(frozen=True)
-class Target:
-    name: str
-    value: float  # SI
-    sigma: float  # SI
-    text: str
-
-
-_SPLIT = re.compile(r"\s*(?:±|\+-|\+/-)\s*")
-
-
-def _default_sigma(text: str, value_si: float) -> float:
-    """Half a unit of the last written digit, converted like the value."""
-    m = re.match(r"^\s*[-+]?(\d*)(?:\.(\d*))?(?:[eE]([-+]?\d+))?", text)
-    if not m:
-        return abs(value_si) * 1e-3
-    decimals = len(m.group(2) or "")
-    exp = int(m.group(3) or 0)
-    number = float(m.group(0))
-    if number == 0:
-        return 0.5 * 10.0 ** (exp - decimals)
-    return abs(value_si) * 0.5 * 10.0 ** (exp - decimals) / abs(number)
-
-
-def parse_target(text: str) -> Target:
-    field_ = f"--target {text}"
-    if "=" not in text:
-        raise InputError("--target", f"{text!r} must be NAME=VALUE with a unit, e.g. 'f1=22.79 Hz'")
-    name, rhs = (s.strip() for s in text.split("=", 1))
-    info = output_info(name)
-    parts = _SPLIT.split(rhs)
-    if len(parts) > 2:
-        raise InputError(field_, "give at most one uncertainty: 'VALUE unit ± SIGMA unit'")
-    dim = info.dimension
-
-    def q(s: str) -> float:
-        if not dim:  # a unit no dimension of softbot.units names (a speed): read with pint
-            try:
-                return float(Q_(s).to(info.unit).to_base_units().magnitude)
-            except Exception:
-                raise InputError(field_, f"{s!r} is not a quantity in {info.unit} (e.g. '4.7 {info.unit}')") from None
-        return parse_quantity(s, dim, field_)
-
-    value = q(parts[0])
-    if len(parts) == 2:
-        sig_text = parts[1]
-        if re.match(r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*$", sig_text) and dim != "dimensionless":
-            unit = re.sub(r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?", "", parts[0]).strip()
-            sig_text = f"{sig_text} {unit}"
-        sigma = abs(q(sig_text))
-    else:
-        sigma = _default_sigma(parts[0], value)
-    if not sigma > 0:
-        raise InputError(field_, "the uncertainty must be positive")
-    return Target(name, value, sigma, text)
 
 
 # ------------------------------------------------------------------------------------------ the fit
@@ -304,124 +152,6 @@ class FitResult:
             "message": self.message,
             "evaluations": self.nfev,
         }
-
-
-def jacobian_fd(doc: dict[str, Any], params: Sequence[Parameter], values: np.ndarray,
-                names: Sequence[str], step: float = FD_STEP) -> np.ndarray:
-    """d output / d ln p by central differences (rows: outputs, columns: parameters)."""
-    J = np.zeros((len(names), len(params)))
-    for j in range(len(params)):
-        vp, vm = values.copy(), values.copy()
-        h = step
-        vp[j] *= 1 + h
-        vm[j] *= 1 - h
-        yp = evaluate(with_parameters(doc, params, vp), names)
-        ym = evaluate(with_parameters(doc, params, vm), names)
-        J[:, j] = [(yp[n] - ym[n]) / (2 * h) for n in names]
-    return J
-
-
-def _reduced_parts(doc: dict[str, Any], nm: int) -> dict[str, Any]:
-    robot = _frame_robot(doc)
-    parts: dict[str, Any] = {"K": robot.model.Kr, "M": robot.model.Mr, "n_free": robot.model.n_free}
-    if robot.drive is not None:
-        p, g, stroke = static_parts(robot)
-        parts.update(p=p, g=g, stroke=stroke)
-    return parts
-
-
-def jacobian_implicit(doc: dict[str, Any], params: Sequence[Parameter], values: np.ndarray,
-                      names: Sequence[str], step: float = FD_STEP) -> np.ndarray:
-    """d output / d ln p: exact eigenvalue / adjoint derivatives for the modes and static outputs on the
-    derivatives of the assembled matrices; central differences for the other outputs."""
-    import scipy.linalg as sla
-
-    from softbot.analyses.modes import modes
-
-    implicit = [n for n in names if _implicit(n)]
-    other = [n for n in names if n not in implicit]
-    J = np.zeros((len(names), len(params)))
-    if other:
-        Jo = jacobian_fd(doc, params, values, other, step)
-        for i, n in enumerate(other):
-            J[names.index(n)] = Jo[i]
-    if not implicit:
-        return J
-    d0 = with_parameters(doc, params, values)
-    robot = _frame_robot(d0)
-    nm = max(_n_modes(implicit), 1)
-    ms = modes(robot.model, n=nm)
-    lam, phi = ms.omega**2, ms.reduced  # (nm,), (nm, n_free), φᵀ M φ = 1
-    need_static = any(output_info(n).name in _STATIC for n in implicit)
-    if need_static:
-        p, g, stroke = static_parts(robot)
-        c = sla.cho_factor(robot.model.Kr)
-        u, w = sla.cho_solve(c, p), sla.cho_solve(c, g)
-        delta = float(g @ u)
-    base = _reduced_parts(d0, nm)
-    for j in range(len(params)):
-        vp, vm = values.copy(), values.copy()
-        vp[j] *= 1 + step
-        vm[j] *= 1 - step
-        a, b = _reduced_parts(with_parameters(doc, params, vp), nm), _reduced_parts(
-            with_parameters(doc, params, vm), nm
-        )
-        if a["n_free"] != base["n_free"] or b["n_free"] != base["n_free"]:
-            raise InputError(f"--free {params[j].name}", "changes the model's degrees of freedom")
-        dK, dM = (a["K"] - b["K"]) / (2 * step), (a["M"] - b["M"]) / (2 * step)
-        dlam = np.einsum("ki,ij,kj->k", phi, dK, phi) - lam * np.einsum("ki,ij,kj->k", phi, dM, phi)
-        if need_static:
-            dp, dg = (a["p"] - b["p"]) / (2 * step), (a["g"] - b["g"]) / (2 * step)
-            dstroke = (a["stroke"] - b["stroke"]) / (2 * step)
-            ddelta = float(dg @ u + w @ dp - w @ dK @ u)
-            k = 1.0 / abs(delta)
-            dk = -np.sign(delta) * ddelta / delta**2
-        for n in implicit:
-            i, canon = names.index(n), output_info(n).name
-            if (mm := _MODE.match(canon)) is not None:
-                r = int(mm.group(1)) - 1
-                J[i, j] = dlam[r] / (2 * math.sqrt(lam[r])) / (2 * math.pi)
-            elif canon == "drive_stiffness":
-                J[i, j] = dk
-            elif canon == "drive_force_n":
-                J[i, j] = dk * stroke + k * dstroke
-            elif canon == "modal_mass":
-                J[i, j] = dk / lam[0] - k * dlam[0] / lam[0] ** 2
-    return J
-
-
-def identifiability(Jw: np.ndarray, names: Sequence[str]) -> dict[str, Any]:
-    """SVD report of a weighted Jacobian in ln-parameters (rows: targets)."""
-    n = Jw.shape[1]
-    if Jw.size == 0:
-        return {"rank": 0, "n_free": n, "condition": None, "fixed": [], "free": []}
-    U, s, Vt = np.linalg.svd(Jw, full_matrices=True)
-    smax = float(s[0]) if s.size else 0.0
-    rank = int(np.sum((s > RANK_RTOL * smax) & (s > RANK_ATOL))) if smax > 0 else 0
-    sv = np.zeros(n)
-    sv[: s.size] = s
-
-    def combo(v: np.ndarray) -> dict[str, float]:
-        v = v / (np.max(np.abs(v)) or 1.0)
-        return {nm: float(c) for nm, c in zip(names, v, strict=True) if abs(c) > 1e-6}
-
-    fixed = [{"ln_combination": combo(Vt[i]), "singular_value": float(sv[i])} for i in range(rank)]
-    free = [{"ln_combination": combo(Vt[i]), "singular_value": float(sv[i])} for i in range(rank, n)]
-    null = Vt[rank:]
-    per = {nm: bool(np.linalg.norm(null[:, j]) < FREE_TOL) if null.size else True for j, nm in enumerate(names)}
-    cond = float(s[0] / s[rank - 1]) if rank else None
-    return {
-        "rank": rank,
-        "n_free": n,
-        "n_targets": int(Jw.shape[0]),
-        "condition": cond,
-        "condition_all": float(sv[0] / sv[-1]) if sv[-1] > 0 else None,
-        "singular_values": sv.tolist(),
-        "parameters": per,
-        "fixed": fixed,
-        "free": free,
-        "all": bool(rank == n),
-    }
 
 
 class Memo:
