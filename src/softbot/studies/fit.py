@@ -63,6 +63,7 @@ import numpy as np
 
 from softbot.errors import InputError
 from softbot.results import Flag, dataset_attrs, header, json_ready
+from softbot.robotfile.document import with_values as with_values  # fit.with_values, as before the split
 from softbot.studies.fit_inputs import OutputInfo as OutputInfo
 from softbot.studies.fit_inputs import Parameter as Parameter
 from softbot.studies.fit_inputs import Target as Target
