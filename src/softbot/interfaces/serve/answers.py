@@ -98,49 +98,19 @@ def _block_overrides(fields: Fields) -> dict[str, float]:
 
 
 def block(fields: Fields) -> dict[str, Any]:
-    """``softbot block --D .. --L .. --lambda1 .. --voltage .. --load .. [--set ..] --json``."""
-    import numpy as np
+    """``softbot block --D .. --L .. --lambda1 .. --voltage .. --load .. [--set ..] --json`` (the command's entry)."""
+    from softbot.robotfile.chain import read_block
+    from softbot.studies.block import block as block_answer
 
-    from softbot.analyses.bending import sweep_block
-    from softbot.analyses.block_envelope import block_flags
-    from softbot.components.dea_block import G, make_block
-    from softbot.robotfile.block_inputs import check_values
-    from softbot.robotfile.chain import tip_loads, voltage_ramp
-    from softbot.units import parse_quantity
-
-    values: dict[str, float] = {}
-    for name, dim in (("D", "length"), ("L", "length"), ("lambda1", "dimensionless")):
+    given: dict[str, str] = {}
+    for name in ("D", "L", "lambda1"):
         text = _text(fields, name)
         if text is None:
             raise InputError(f"--{name}", "required")
-        values[name] = parse_quantity(text, dim, f"--{name}")
-    values.update(_block_overrides(fields))
-    values = check_values(values)
-    voltages = voltage_ramp(_text(fields, "voltage") or "0:2.8:0.1kV")
-    loads = tip_loads(_text(fields, "load") or "0g", "--load")
-    if loads.size != 1:
-        raise InputError("--load", "block takes one load; use `softbot table` for several")
-    load = float(loads[0])
-    r = sweep_block(make_block(values), voltages, load)
-    flags = block_flags([values], r.voltage, load, r.theta, r.field)
-    out = {
-        "model": "single block (Atia et al. 2024, Eqs. 1-29; centreline kinematics Eq. 30-33)",
-        "method": r.method,
-        "parameters": values,
-        "load_N": load,
-        "load_g": load / G * 1e3,
-        "voltage_kV": r.voltage / 1e3,
-        "theta_deg": np.degrees(r.theta),
-        "converged": r.converged,
-        "stable": r.stable,
-        "instability_voltage_kV": None if r.instability_voltage is None else r.instability_voltage / 1e3,
-        "tip_position_mm": r.tip_position * 1e3,
-        "field_V_per_um": r.field * 1e-6,
-        "above_breakdown": r.above_breakdown,
-        "slack": r.slack,
-        "flags": flags,
-    }
-    return _reply(out)
+        given[name] = text
+    inputs = read_block(given, parse_sets(_sets(fields)), _text(fields, "voltage") or "0:2.8:0.1kV",
+                        _text(fields, "load") or "0g")
+    return _reply(block_answer(inputs).to_json())
 
 
 def chain_document(fields: Fields) -> dict[str, Any] | None:
