@@ -53,3 +53,22 @@ def test_a_fold_of_a_one_element_vector_energy_is_refined():
     r = follow(energy, jnp.ones(1), np.linspace(-1.0, 0.5, 7))
     assert r.lost_at is not None and abs(r.lost_at) < 1e-6
     assert r.x.shape == (7, 1) and np.all(np.isnan(r.x[r.s > 0]))
+
+
+def test_a_long_ramp_step_is_not_a_fold():
+    """A ramp step too long for the local Newton's basin is sub-stepped, not reported as a lost branch:
+    this thin high-permittivity block bends on smoothly past 2 kV (0.25 kV steps), and a 0.5 kV ramp
+    used to stop there with "equilibrium lost at 2.0 kV". Under a 0.5 N tip load it does snap through,
+    and coarse and fine ramps locate the same fold."""
+    p = blk.make_block({"D": 0.31e-3, "L": 20e-3, "lambda1": 1.5, "t0": 20e-6, "eps_r": 10.0})
+    fine = sweep_block(p, np.arange(0.0, 3001.0, 250.0), 0.0)
+    coarse = sweep_block(p, np.arange(0.0, 3001.0, 1000.0), 0.0)
+    assert fine.instability_voltage is None and coarse.instability_voltage is None
+    assert fine.valid.all() and coarse.valid.all()
+    # the same branch: same equilibria at the common voltages (each a converged Newton solve)
+    np.testing.assert_allclose(coarse.theta, fine.theta[::4], rtol=1e-8, atol=1e-10)
+    fold_fine = sweep_block(p, np.arange(0.0, 2001.0, 100.0), 0.5).instability_voltage
+    fold_coarse = sweep_block(p, np.arange(0.0, 2001.0, 1000.0), 0.5).instability_voltage
+    assert fold_fine is not None and fold_coarse is not None
+    assert fold_coarse == pytest.approx(fold_fine, rel=1e-6)
+    assert 1.0e3 < fold_fine < 1.4e3

@@ -70,10 +70,13 @@ def test_table_falls_back_when_the_fast_path_cannot_follow():
     assert t.theta.shape == (5, 2, 1)
     assert np.all(np.isfinite(t.theta[:, 0, 0]))
     assert t.n_fallback >= 1
-    lost = ~t.valid[:, 1, 0]
-    assert lost.any()  # 9 kV is past every block's instability: the careful solver says where each branch ends
-    assert np.all((t.instability_voltage[lost, 0] > 0) & (t.instability_voltage[lost, 0] < 9e3))
-    assert np.all(np.isnan(t.theta[lost, 1, 0]))
+    # 9 kV in one step is far outside the local Newton's basin, yet these blocks bend on smoothly to 9 kV
+    # (a 250 V ramp never loses them): the careful solver sub-steps and lands on the same branch, and
+    # reports no instability (it used to report one at 9 kV for a step that was only too long)
+    assert t.valid.all() and np.all(np.isnan(t.instability_voltage))
+    ramp = lookup_table(np.arange(0.0, 9001.0, 250.0), np.array([0.0]), ids=ids)
+    assert ramp.valid.all()
+    np.testing.assert_allclose(t.theta[:, 1, 0], ramp.theta[:, -1, 0], rtol=1e-8)
     assert jax is not None
 
 

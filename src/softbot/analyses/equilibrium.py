@@ -452,17 +452,32 @@ def follow(
             eigs.append(float(r.min_eig))
             iters.append(int(r.iterations))
             continue
-        # the branch ends between s_{k-1} and s_k: bisect, then refine on the fold
-        lo, hi, x_lo = float(s_values[k - 1]), float(s), x_prev
-        for _ in range(bisections):
-            mid = 0.5 * (lo + hi)
-            rm = solve(local, x_lo, mid)
+        # the local step failed between s_{k-1} and s_k: either the step was too long for Newton's basin
+        # (the branch goes on) or the branch ends (a fold). Continue in sub-steps, halving on failure:
+        # reaching s_k means the branch goes on; a sub-step that shrinks to round-off locates the fold.
+        lo, x_lo = float(s_values[k - 1]), x_prev
+        h = 0.5 * (float(s) - lo)
+        reached = None
+        for _ in range(4 * bisections):
+            t = min(lo + h, float(s))
+            rm = solve(local, x_lo, t)
             if bool(rm.converged):
-                lo, x_lo = mid, rm.x
+                lo, x_lo = t, rm.x
+                if t >= float(s):
+                    reached = rm
+                    break
             else:
-                hi = mid
-            if hi - lo <= 1e-12 * max(abs(hi), 1.0):
+                h *= 0.5
+            if h <= 1e-12 * max(abs(lo), 1.0):
                 break
+        if reached is not None:
+            x_prev = reached.x
+            xs.append(np.asarray(reached.x))
+            valid.append(True)
+            eigs.append(float(reached.min_eig))
+            iters.append(int(r.iterations) + int(reached.iterations))
+            continue
+        hi = lo + 2.0 * h
         s_fold, x_fold = _refine_fold(f, x_lo, lo, args)
         if s_fold is None or not (lo - 1e-3 * abs(lo) <= s_fold <= hi + 1e-3 * abs(hi)):
             s_fold, x_fold = 0.5 * (lo + hi), np.asarray(x_lo)
