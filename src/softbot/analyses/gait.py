@@ -436,40 +436,52 @@ def _observed(s: wk.WalkingState) -> tuple[Any, Any]:
 FULL_CYCLES = 10  # measured cycles whose whole state is kept (trajectories, the small-deflection check)
 
 
-@partial(jax.jit, static_argnames=("solver", "n_transient", "n_measure", "n_full", "saves"))
 def _run(sys_: wk.WalkingSystem, q0: Any, com: Any, solver: wk.MoreauJean, n_transient: int, n_measure: int,
          n_full: int, saves: int):
-    """One scan over every save of the run (one compiled step): the feet's slip and the centre of
-    mass at every save; the state where the transient ends (``s1``, flights reset there); the whole
-    state (q, contact) of the last ``n_full`` cycles in a buffer the carry fills."""
+    """The run in three scans over saves (one compiled step): the transient, saved nothing; the
+    measured cycles before the last ``n_full``, the feet's slip and the centre of mass at every save;
+    the last ``n_full`` cycles, the whole state (q, contact) too. ``s1`` is the state where the
+    transient ends (flights reset there). Each phase's outputs are the scans' own stacked outputs:
+    a buffer carried through one scan and written with a select at every save costs more than the
+    8 steps between saves (the run was 2-3x slower that way)."""
     s0 = wk.init_fn(sys_, q0)
     ops = wk.operators(sys_, solver)
     inner = solver.steps_per_cycle // saves
-    start = n_transient * saves  # the save that ends the transient
-    first_full = (n_transient + n_measure - n_full) * saves
-    nc = sys_.n_contacts
-    buf_q = jnp.zeros((n_full * saves, q0.shape[-1]))
-    buf_c = jnp.zeros((n_full * saves, nc), dtype=bool)
 
     def one(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, None]:
         return wk.step_fn(sys_, s, solver, ops), None
 
-    def outer(carry: Any, i: Any) -> tuple[Any, Any]:
-        s, s1, bq, bc = carry
-        s, _ = jax.lax.scan(one, s, None, length=inner)
-        ends = i + 1 == start  # the transient ends with this save: flights are measured from here
-        s = jax.tree_util.tree_map(lambda x, y: jnp.where(ends, y, x), s, dataclasses.replace(
-            s, flight_run=jnp.zeros_like(s.flight_run), longest_body_flight=jnp.zeros_like(s.longest_body_flight)))
-        s1 = jax.tree_util.tree_map(lambda x, y: jnp.where(ends, y, x), s1, s)
-        k = jnp.clip(i - first_full, 0, n_full * saves - 1)
-        keep = i >= first_full
-        bq = bq.at[k].set(jnp.where(keep, s.q, bq[k]))
-        bc = bc.at[k].set(jnp.where(keep, s.in_contact, bc[k]))
-        return (s, s1, bq, bc), (sys_.Wt @ s.q, com @ s.q)
+    def cycle_part(s: wk.WalkingState) -> wk.WalkingState:
+        return jax.lax.scan(one, s, None, length=inner)[0]
 
-    (s2, s1, bq, bc), obs = jax.lax.scan(outer, (s0, s0, buf_q, buf_c), jnp.arange((n_transient + n_measure) * saves))
-    part = jax.tree_util.tree_map(lambda x: x[start:first_full], obs)  # measured saves before the buffer
-    return s1, s2, part, (bq, bc), wk.energy(sys_, s1), wk.energy(sys_, s2)
+    def quiet(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, None]:
+        return cycle_part(s), None
+
+    def seen(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, Any]:
+        s = cycle_part(s)
+        return s, (sys_.Wt @ s.q, com @ s.q)
+
+    def whole(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, Any]:
+        s = cycle_part(s)
+        return s, (s.q, s.in_contact)  # the slip and the centre of mass follow from q (``_gait``)
+
+    s, _ = jax.lax.scan(quiet, s0, None, length=n_transient * saves)
+    if n_transient > 0:  # flights are measured from the transient's end
+        s = dataclasses.replace(s, flight_run=jnp.zeros_like(s.flight_run),
+                                longest_body_flight=jnp.zeros_like(s.longest_body_flight))
+    s1 = s
+    s, part = jax.lax.scan(seen, s, None, length=(n_measure - n_full) * saves)
+    s2, hist = jax.lax.scan(whole, s, None, length=n_full * saves)
+    return s1, s2, part, hist, wk.energy(sys_, s1), wk.energy(sys_, s2)
+
+
+@partial(jax.jit, static_argnames=("solver", "n_transient", "n_measure", "n_full", "saves"))
+def _run_many(sys_b: wk.WalkingSystem, q0s: Any, coms: Any, solver: wk.MoreauJean, n_transient: int,
+              n_measure: int, n_full: int, saves: int):
+    """``_run`` of a batch of systems (leading axis), one compiled vmap: compiled once per batch shape
+    and settings, not traced again for every batch."""
+    return jax.vmap(lambda s, q0, com: _run(s, q0, com, solver, n_transient, n_measure, n_full, saves))(
+        sys_b, q0s, coms)
 
 
 STEP_LIMIT = 0.4  # omega_max h of the default time step: inside modes_unresolved's 0.5, with a margin
@@ -560,19 +572,21 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
     n_full = min(n_meas, FULL_CYCLES)
     q0s = np.stack([p.q0 for p, _, _ in items])
     coms = np.stack([p.com for p, _, _ in items])
-    run = jax.vmap(lambda s, q0, com: _run(s, q0, com, solver, n_cyc - n_meas, n_meas, n_full, SAVES))
     chunks = []
-    size = min(BATCH, len(items))
+    # equal batches of at most BATCH systems, the last padded with its last item: one shape, one compile
+    n_batches = -(-len(items) // BATCH)
+    size = -(-len(items) // n_batches)
     for start in range(0, len(items), size):
         part = items[start:start + size]
-        pad = size - len(part)  # pad the last batch with its last item
+        pad = size - len(part)
 
         def padded(x: np.ndarray, start: int = start, part: list[Any] = part, pad: int = pad) -> Any:
             return jnp.asarray(np.concatenate([x[start:start + len(part)],
                                                np.repeat(x[start + len(part) - 1:][:1], pad, axis=0)]))
 
         sys_b = batch_system(part + [part[-1]] * pad)
-        res = jax.device_get(run(sys_b, padded(q0s), padded(coms)))
+        res = jax.device_get(_run_many(sys_b, padded(q0s), padded(coms), solver, n_cyc - n_meas, n_meas, n_full,
+                                       SAVES))
         chunks.append(jax.tree_util.tree_map(lambda x, n=len(part): x[:n], res))
     out = jax.tree_util.tree_map(lambda *xs: np.concatenate(xs), *chunks)
     gaits = [
