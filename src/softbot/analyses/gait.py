@@ -44,6 +44,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import partial
 from typing import TYPE_CHECKING, Any
@@ -560,6 +562,14 @@ SAVES = 50
 BATCH = 256  # systems per vmapped call: larger batches fall out of the CPU's caches (1.1e6 vs 2e6 steps/s)
 
 
+def _cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean, n_cyc: int, n_meas: int,
                trajectories: bool, check_dt: bool = False) -> list[Gait]:
     """Gaits of (robot, frequency, amplitude) items under one vmap, in batches of ``BATCH`` systems
@@ -572,22 +582,39 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
     n_full = min(n_meas, FULL_CYCLES)
     q0s = np.stack([p.q0 for p, _, _ in items])
     coms = np.stack([p.com for p, _, _ in items])
-    chunks = []
-    # equal batches of at most BATCH systems, the last padded with its last item: one shape, one compile
+    # equal batches of at most BATCH systems, the last padded with its last item: one shape, one
+    # compilation; as many batches as there are cores at least (where there are two or more), run side
+    # by side: XLA runs one batch on one core, and executions from separate threads run at once
+    workers = _cores()
     n_batches = -(-len(items) // BATCH)
+    if n_batches > 1:
+        n_batches = -(-n_batches // workers) * workers
     size = -(-len(items) // n_batches)
-    for start in range(0, len(items), size):
+    starts = list(range(0, len(items), size))
+
+    def batch_args(start: int) -> tuple[Any, ...]:
         part = items[start:start + size]
         pad = size - len(part)
 
-        def padded(x: np.ndarray, start: int = start, part: list[Any] = part, pad: int = pad) -> Any:
+        def padded(x: np.ndarray) -> Any:
             return jnp.asarray(np.concatenate([x[start:start + len(part)],
                                                np.repeat(x[start + len(part) - 1:][:1], pad, axis=0)]))
 
-        sys_b = batch_system(part + [part[-1]] * pad)
-        res = jax.device_get(_run_many(sys_b, padded(q0s), padded(coms), solver, n_cyc - n_meas, n_meas, n_full,
-                                       SAVES))
-        chunks.append(jax.tree_util.tree_map(lambda x, n=len(part): x[:n], res))
+        return batch_system(part + [part[-1]] * pad), padded(q0s), padded(coms)
+
+    first = batch_args(starts[0])
+    run = _run_many.lower(*first, solver, n_cyc - n_meas, n_meas, n_full, SAVES).compile()
+
+    def one_batch(k: int) -> Any:
+        n = min(size, len(items) - starts[k])
+        res = jax.device_get(run(*(first if k == 0 else batch_args(starts[k]))))
+        return jax.tree_util.tree_map(lambda x: x[:n], res)
+
+    if len(starts) == 1 or workers == 1:
+        chunks = [one_batch(k) for k in range(len(starts))]
+    else:
+        with ThreadPoolExecutor(max_workers=min(workers, len(starts))) as pool:
+            chunks = list(pool.map(one_batch, range(len(starts))))
     out = jax.tree_util.tree_map(lambda *xs: np.concatenate(xs), *chunks)
     gaits = [
         _gait(p, f, a, jax.tree_util.tree_map(lambda x, k=k: x[k], out), solver, n_meas, trajectories)
