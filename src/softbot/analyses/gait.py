@@ -562,6 +562,19 @@ SAVES = 50
 BATCH = 256  # systems per vmapped call: larger batches fall out of the CPU's caches (1.1e6 vs 2e6 steps/s)
 
 
+_COMPILED: dict[Any, Any] = {}
+
+
+def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_measure: int, n_full: int) -> Any:
+    """``_run_many`` compiled for batches shaped like ``args`` (kept: compiled once per shape and
+    settings in a process), so that the batches' threads call one executable."""
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    key = (tree, tuple((np.shape(x), np.result_type(x)) for x in leaves), solver, n_transient, n_measure, n_full)
+    if key not in _COMPILED:
+        _COMPILED[key] = _run_many.lower(*args, solver, n_transient, n_measure, n_full, SAVES).compile()
+    return _COMPILED[key]
+
+
 def _cores() -> int:
     """The cores this process may run on."""
     try:
@@ -603,7 +616,7 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
         return batch_system(part + [part[-1]] * pad), padded(q0s), padded(coms)
 
     first = batch_args(starts[0])
-    run = _run_many.lower(*first, solver, n_cyc - n_meas, n_meas, n_full, SAVES).compile()
+    run = _compiled(first, solver, n_cyc - n_meas, n_meas, n_full)
 
     def one_batch(k: int) -> Any:
         n = min(size, len(items) - starts[k])
