@@ -45,6 +45,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import partial
@@ -563,6 +564,7 @@ BATCH = 256  # systems per vmapped call: larger batches fall out of the CPU's ca
 
 
 _COMPILED: dict[Any, Any] = {}
+_COMPILING = threading.Lock()
 
 
 def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_measure: int, n_full: int) -> Any:
@@ -570,12 +572,13 @@ def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_
     settings in a process), so that the batches' threads call one executable."""
     leaves, tree = jax.tree_util.tree_flatten(args)
     key = (tree, tuple((np.shape(x), np.result_type(x)) for x in leaves), solver, n_transient, n_measure, n_full)
-    if key not in _COMPILED:
-        _COMPILED[key] = _run_many.lower(*args, solver, n_transient, n_measure, n_full, SAVES).compile()
-    return _COMPILED[key]
+    with _COMPILING:  # batches of threads side by side (softbot.studies.sweep) compile it once
+        if key not in _COMPILED:
+            _COMPILED[key] = _run_many.lower(*args, solver, n_transient, n_measure, n_full, SAVES).compile()
+        return _COMPILED[key]
 
 
-def _cores() -> int:
+def cores() -> int:
     """The cores this process may run on."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -598,7 +601,7 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
     # equal batches of at most BATCH systems, the last padded with its last item: one shape, one
     # compilation; as many batches as there are cores at least (where there are two or more), run side
     # by side: XLA runs one batch on one core, and executions from separate threads run at once
-    workers = _cores()
+    workers = cores()
     n_batches = -(-len(items) // BATCH)
     if n_batches > 1:
         n_batches = -(-n_batches // workers) * workers

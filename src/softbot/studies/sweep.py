@@ -334,21 +334,39 @@ class KindOutputs:
         inner = self.kind.inner()
         out: dict[tuple[int, ...], Any] = {}
         per = max(1, min(BATCH_DESIGNS, BATCH_POINTS // max(len(pk.values), 1)))
-        for start in range(0, len(points), per):
-            chunk = points[start:start + per]
+
+        def one(chunk: list[tuple[int, ...]]) -> dict[tuple[int, ...], Any]:
+            got: dict[tuple[int, ...], Any] = {}
             docs = [with_values(doc, {a.path: a.texts[i] for a, i in zip(axes, idx, strict=True)}) for idx in chunk]
             try:
                 res = inner.batched_points(docs, pk.path, si_values(pk))
             except Exception:
-                continue  # each point is then run (and its failure recorded) on its own
+                return got  # each point is then run (and its failure recorded) on its own
             for idx, d, outs in zip(chunk, docs, res, strict=True):
                 if isinstance(outs, Exception):
-                    out[idx] = outs
+                    got[idx] = outs
                     continue
                 try:
-                    out[idx] = peak_point(self.kind, d, pk, self.peak_of, outs)
+                    got[idx] = peak_point(self.kind, d, pk, self.peak_of, outs)
                 except Exception as exc:
-                    out[idx] = exc
+                    got[idx] = exc
+            return got
+
+        chunks = [points[start:start + per] for start in range(0, len(points), per)]
+        # the batches side by side, one per core: XLA runs one batch on one core (each batch's
+        # designs and values as before, so every point's numbers are those of the batch alone)
+        from softbot.analyses.gait import cores
+
+        workers = min(cores(), len(chunks))
+        if workers > 1:
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                for got in pool.map(one, chunks):
+                    out.update(got)
+        else:
+            for chunk in chunks:
+                out.update(one(chunk))
         return out
 
 
