@@ -110,3 +110,24 @@ def test_a_peak_above_the_window_is_flagged_peak_at_edge(monkeypatch, capsys):
     assert out["speed_sem_mm_s"][0] is not None
     assert cli_main.main(args) == 0
     assert "flag peak_at_edge" in capsys.readouterr().out
+
+
+# ---- the batches: side by side on the cores, each gait the one its batch alone gives
+
+def test_batches_run_side_by_side_give_the_gaits_of_one_batch(monkeypatch):
+    from softbot.analyses import walking as wk
+
+    p = gait.prepare(load(_design(60, 30)))
+    items = [(p, f, 40.0) for f in (200.0, 240.0, 280.0)]  # stick-slip: periodic, round-off stays small
+    sol = wk.MoreauJean(steps_per_cycle=400)
+    one = gait._run_items(items, sol, 20, 12, True)
+    monkeypatch.setattr(gait, "BATCH", 1)
+    monkeypatch.setattr(gait, "cores", lambda: 2)
+    split = gait._run_items(items, sol, 20, 12, True)  # three batches of one, two at a time
+    for a, b in zip(one, split, strict=True):
+        assert a.frequency_hz == b.frequency_hz and a.speed == pytest.approx(b.speed, rel=1e-9)
+        assert np.allclose(a.trajectories["q"], b.trajectories["q"], rtol=1e-9, atol=1e-15)
+        # the three scans (transient, measured, last full cycles) join: 12 measured cycles whose
+        # speeds average to the gait's speed, the last 10 of them kept whole at 50 saves a cycle
+        assert len(a.cycle_speeds) == 12 and np.mean(a.cycle_speeds) == pytest.approx(a.speed, rel=1e-9)
+        assert a.trajectories["q"].shape[0] == gait.FULL_CYCLES * gait.SAVES and a.transient_cycles == 8
