@@ -4,8 +4,9 @@
    batched over drive frequencies under one vmap, against a plain NumPy loop of the same scheme
    (benchmarks/baseline_walk.py) stepping one system at a time: steps per second and ratio; the
    compile time apart. Both give the same positions (checked).
-2. The paper's 16-design leg study with a per-design frequency search (150:450:2 Hz, 151
-   frequencies, 120 V), as ``softbot sweep --peak-over`` runs it: wall time (target <= 30 s).
+2. The paper's 16-design leg study with a per-design frequency search (110:700:10 Hz, 60
+   frequencies, the example file's drive), as ``softbot sweep --peak-over`` runs it: wall time
+   (target <= 60 s, issue 18).
 """
 
 from __future__ import annotations
