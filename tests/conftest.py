@@ -40,6 +40,41 @@ SHARED_GROUPS = {
 }
 
 
+# SOFTBOT_TEST_COMPILES=FILE: one line per test appended to FILE (tab-separated: node id, wall s, XLA
+# compiles, their seconds, persistent-cache hits), to see where a cold run's compile time goes.
+_COMPILES = os.environ.get("SOFTBOT_TEST_COMPILES")
+_counts = {"n": 0, "s": 0.0, "hits": 0}
+
+
+def _count_compile(event: str, duration: float, **_: Any) -> None:
+    if event == "/jax/core/compile/backend_compile_duration":
+        _counts["n"] += 1
+        _counts["s"] += duration
+
+
+def _count_hit(event: str, **_: Any) -> None:
+    if event == "/jax/compilation_cache/cache_hits":
+        _counts["hits"] += 1
+
+
+if _COMPILES:
+    import jax.monitoring
+
+    jax.monitoring.register_event_duration_secs_listener(_count_compile)
+    jax.monitoring.register_event_listener(_count_hit)
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(item: pytest.Item, nextitem: Any) -> Any:
+        import time
+
+        before, t0 = dict(_counts), time.perf_counter()
+        yield
+        dt = time.perf_counter() - t0
+        with open(_COMPILES, "a") as f:
+            f.write(f"{item.nodeid}\t{dt:.2f}\t{_counts['n'] - before['n']}\t{_counts['s'] - before['s']:.2f}"
+                    f"\t{_counts['hits'] - before['hits']}\n")
+
+
 @pytest.hookimpl(tryfirst=True)  # before xdist reads the groups into the node ids
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:

@@ -95,6 +95,7 @@ def ldl_solve(H: Array, g: Array) -> tuple[Array, Array]:
     return jnp.stack(x), jnp.min(jnp.stack(d))
 
 
+@jax.jit  # eager, its vmapped unrolled Newton compiled ~80 one-op programs and dispatched them each call
 def unloaded_angles(table: blk.BlockParams, voltage: Array) -> Array:
     """θ minimising each design's internal energy alone at ``voltage`` (n,): the chains' Newton start."""
     solver = FixedNewton(iters=8)
@@ -106,8 +107,10 @@ def coupled_equilibrium(
 ) -> tuple[Array, Array, Array]:
     """(θ, step, min pivot / scale) of one chain from ``theta0``, by ``solver``'s capped Newton steps."""
     args = (voltage, load, force, chain)
-    x, step, piv = theta0, jnp.asarray(jnp.inf), jnp.asarray(-1.0)
-    for _ in range(solver.iters):
+
+    # a loop, not the steps unrolled: XLA compiled the unrolled m = 3 solve in ~4x the time of one step
+    def newton_step(_: int, s: tuple[Array, Array, Array]) -> tuple[Array, Array, Array]:
+        x, step, piv = s
         g, H = ch.energy_derivatives_closed(x, *args)
         d, piv_raw = ldl_solve(H, g)
         scale = jnp.max(jnp.abs(H))
@@ -117,9 +120,9 @@ def coupled_equilibrium(
         d = jnp.where((piv > 0) & (jnp.dot(d, g) < 0), d, -g / jnp.max(jnp.abs(jnp.diag(H))))
         n = jnp.max(jnp.abs(d))
         d = d * jnp.minimum(1.0, solver.max_step / jnp.where(n > 0, n, 1.0))
-        step = jnp.max(jnp.abs(d))
-        x = x + d
-    return x, step, piv
+        return x + d, jnp.max(jnp.abs(d)), piv
+
+    return jax.lax.fori_loop(0, solver.iters, newton_step, (theta0, jnp.asarray(jnp.inf), jnp.asarray(-1.0)))
 
 
 @pytree_dataclass

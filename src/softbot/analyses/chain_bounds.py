@@ -142,6 +142,7 @@ class RestBound:
     bend: Array  # rad: the largest |θ| any of them can take
 
 
+@partial(jax.jit, static_argnames=("n_rest", "sweeps"))  # eager, each call dispatched its ops one by one
 def rest_bounds(table: blk.BlockParams, grid: AngleGrid, n_rest: int, load: float | Array,
                 sweeps: int = SWEEPS) -> RestBound:
     """Bounds on any n_rest blocks drawn from ``table`` at the tip of a chain with tip weight ``load``."""
