@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib.resources
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -127,23 +128,21 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
 
         return await run_in_threadpool(_answer, command, FRAME[command], path, fields)
 
-    async def start_walk(request: Request) -> Response:
+    async def _start_walk_job(request: Request, compute: Callable[..., Any]) -> Response:
+        """A walking job (a gait, a speed curve or a speed map) of the robot file the fields name."""
         try:
             fields = await _fields(request)
             path = _robot(fields)
         except InputError as exc:
             return JSONResponse(error_of("walk", exc), status_code=422)
-        job = jobs.start("walk", lambda tell, cancelled: answers.walk(path, fields, tell, cancelled), error_of)
+        job = jobs.start("walk", lambda tell, cancelled: compute(path, fields, tell, cancelled), error_of)
         return JSONResponse(job.public(), status_code=202)
 
+    async def start_walk(request: Request) -> Response:
+        return await _start_walk_job(request, answers.walk)
+
     async def start_map(request: Request) -> Response:
-        try:
-            fields = await _fields(request)
-            path = _robot(fields)
-        except InputError as exc:
-            return JSONResponse(error_of("walk", exc), status_code=422)
-        job = jobs.start("walk", lambda tell, cancelled: answers.speed_map(path, fields, tell, cancelled), error_of)
-        return JSONResponse(job.public(), status_code=202)
+        return await _start_walk_job(request, answers.speed_map)
 
     async def start_design(request: Request) -> Response:
         try:
