@@ -221,14 +221,30 @@ def test_walk_curve_by_chunks_is_the_cli_curve(client, capsys, monkeypatch):
 
 
 def test_walk_is_cancelled_between_chunks_and_a_quick_answer_does_not_wait(client, monkeypatch):
+    import threading
+
+    from softbot.analyses import gait
+
     monkeypatch.setattr(answers, "WALK_CHUNK", 1)
-    r = client.post("/api/jobs/walk", json={"robot": "bristle_robot", "freq": "10:30:1Hz", "cycles": "4",
-                                             "steps": "60"})
-    job = r.json()
-    # another tab asks a quick answer meanwhile: it is answered while the walk still runs
-    assert client.post("/api/chain", json={"ids": "63,35,4", "voltage": "1kV"}).status_code == 200
-    assert client.get(f"/api/jobs/{job['id']}").json()["state"] == "running"
-    assert client.delete(f"/api/jobs/{job['id']}").status_code == 200
+    # each chunk's walk waits for the gate: the job is still running when it is looked at, however fast a warm
+    # walk is (with the compile cached, the 21 chunks once finished before the DELETE came)
+    gate, walk_batch = threading.Event(), gait.walk_batch
+
+    def held(*args, **kwargs):
+        gate.wait(timeout=120)
+        return walk_batch(*args, **kwargs)
+
+    monkeypatch.setattr(gait, "walk_batch", held)
+    try:
+        r = client.post("/api/jobs/walk", json={"robot": "bristle_robot", "freq": "10:30:1Hz", "cycles": "4",
+                                                 "steps": "60"})
+        job = r.json()
+        # another tab asks a quick answer meanwhile: it is answered while the walk still runs
+        assert client.post("/api/chain", json={"ids": "63,35,4", "voltage": "1kV"}).status_code == 200
+        assert client.get(f"/api/jobs/{job['id']}").json()["state"] == "running"
+        assert client.delete(f"/api/jobs/{job['id']}").status_code == 200
+    finally:
+        gate.set()
     job = _finish(client, job)
     assert job["state"] == "cancelled" and job["progress"] < 1.0
 
