@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import softbot  # noqa: F401
-from softbot.analyses import gait
+from softbot.analyses import gait, gait_run
 from softbot.analyses import gait_stats as gs
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.studies.walking import load
@@ -121,8 +121,8 @@ def test_batches_run_side_by_side_give_the_gaits_of_one_batch(monkeypatch):
     items = [(p, f, 40.0) for f in (200.0, 240.0, 280.0)]  # stick-slip: periodic, round-off stays small
     sol = wk.MoreauJean(steps_per_cycle=400)
     one = gait._run_items(items, sol, 20, 12, True)
-    monkeypatch.setattr(gait, "BATCH", 1)
-    monkeypatch.setattr(gait, "cores", lambda: 2)
+    monkeypatch.setattr(gait_run, "BATCH", 1)  # the runner's own names: _run_items reads them there
+    monkeypatch.setattr(gait_run, "cores", lambda: 2)
     split = gait._run_items(items, sol, 20, 12, True)  # three batches of one, two at a time
     for a, b in zip(one, split, strict=True):
         assert a.frequency_hz == b.frequency_hz and a.speed == pytest.approx(b.speed, rel=1e-9)
