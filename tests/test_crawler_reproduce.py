@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import os
 import subprocess
 import sys
@@ -102,19 +103,24 @@ NUMERIC = (PEAK, SPEED, THRESHOLD, FASTEST_V, STEP)
 
 def test_rows_agree_under_another_blas_kernel_and_xla_isa(rows):
     """The numeric rows, recomputed in a process with OPENBLAS_CORETYPE=Prescott and AVX-only XLA code
-    (other round-off: a chaotic gait takes another trajectory), agree within 10 %, or their verdicts are
-    both withheld (outside the model). All of them are the prototype's rows (the spike and leg rows are an
-    order and a count), so the other process computes only those: a third of the reproduction."""
+    (other round-off: a chaotic gait takes another trajectory), agree within 10 % or within three of the
+    standard errors they state (a gait's mean over 100 cycles is a statistic: at 240 Hz, 120 V four
+    arithmetics gave 108.2, 100.2, 113.4 and 110.6 mm/s, each ± 3.1-4.2, so 10 % alone would fail one pair
+    in a few by chance), or their verdicts are both withheld (outside the model). All of them are the
+    prototype's rows (the spike and leg rows are an order and a count), so the other process computes only
+    those: a third of the reproduction."""
     env = {**os.environ, "OPENBLAS_CORETYPE": "Prescott", "XLA_FLAGS": "--xla_cpu_max_isa=AVX"}
     code = ("import json; from softbot.studies.reproduce import piezo_crawler as rep; "
-            "print(json.dumps({r.quantity: [r.softbot, r.within] for r in rep.prototype_rows()}))")
+            "print(json.dumps({r.quantity: [r.softbot, r.within, r.uncertainty] for r in rep.prototype_rows()}))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1200)
     assert out.returncode == 0, out.stderr[-2000:]
     other = json.loads(out.stdout.strip().splitlines()[-1])
+    assert rows[SPEED].uncertainty is not None and rows[STEP].uncertainty is not None  # the gait rows state it
     for q in NUMERIC:
-        a, (b, within_b) = rows[q].softbot, other[q]
+        a, (b, within_b, u_b) = rows[q].softbot, other[q]
         if a is None or b is None:
             assert a == b, q
             continue
-        assert abs(a - b) <= 0.10 * max(abs(a), abs(b)) + 1e-12, (q, a, b)
+        u = 3.0 * math.hypot(rows[q].uncertainty or 0.0, u_b or 0.0)
+        assert abs(a - b) <= max(0.10 * max(abs(a), abs(b)), u) + 1e-12, (q, a, b, u)
         assert (rows[q].within is None) == (within_b is None), q

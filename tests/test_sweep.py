@@ -140,24 +140,48 @@ def test_crawler_sweep_records_unmeasured_spike_angle_and_finishes(cli, capsys, 
     assert png.exists()
 
 
-def test_peak_over_drives_each_design_at_its_own_speed_peak(cli, capsys):
+def test_peak_over_drives_each_design_at_its_own_speed_peak(cli, capsys, monkeypatch):
     """--peak-over searches an inner axis per point (batched): the recorded speed is the largest
-    over the inner values, and the inner value where it sits is recorded in the axis' unit."""
+    over the inner values, and the inner value where it sits is recorded in the axis' unit.
+
+    The inner curves are the ones the sweep itself computed (recorded from its batch): a gait at 40 V
+    over 3 measured cycles is chaotic, so the same point walked alone (another batch shape, hence other
+    round-off) takes another trajectory. Under unoptimised XLA code one design's speed moved 18.1 -> 9.9
+    mm/s that way; the walks alone are asserted as physics only (forward, the same order of magnitude)."""
+    from softbot.studies import walking as sw_walk
+
+    curves: list[list[float]] = []
+    real = sw_walk.batched_points
+
+    def recording(docs, path, si_values):
+        res = real(docs, path, si_values)
+        curves.extend([o["speed_mm_s"] for o in outs] for outs in res)
+        return res
+
+    monkeypatch.setattr(sw_walk, "batched_points", recording)
     common = ["--set", "voltage=40V", "--set", "cycles=8", "--set", "measure_cycles=3", "--json"]
     assert cli(["sweep", str(EXAMPLE), "--over", "leg_angle=45,60deg", "--peak-over", "frequency=200:300:50Hz",
                 *common]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["failed"] == [False, False]
+    assert len(curves) == 2
+    used = set()
+    for k in range(2):
+        # each design's record is the peak of one of the computed curves (same process, same batch)
+        match = [i for i, c in enumerate(curves) if max(c) == out["speed_mm_s"][k]]
+        assert len(match) == 1, (out["speed_mm_s"][k], curves)
+        used.add(match[0])
+        assert out["peak_frequency"][k] == (200, 250, 300)[int(np.argmax(curves[match[0]]))]
+    assert used == {0, 1}
+    monkeypatch.setattr(sw_walk, "batched_points", real)
     for k, ang in enumerate((45, 60)):
         speeds = []
         for f in (200, 250, 300):
             assert cli(["sweep", str(EXAMPLE), "--over", f"leg_angle={ang}deg", "--set", f"frequency={f}Hz",
                         *common]) == 0
             speeds.append(json.loads(capsys.readouterr().out)["speed_mm_s"][0])
-        # the batch's transient is set by the window's highest frequency (gait.settle_cycles), a single
-        # point's by its own: a settled periodic gait does not care (1e-6 here)
-        assert out["speed_mm_s"][k] == pytest.approx(max(speeds), rel=1e-4)
-        assert out["peak_frequency"][k] == (200, 250, 300)[int(np.argmax(speeds))]
+        assert min(speeds) > 0 and out["speed_mm_s"][k] > 0
+        assert max(speeds) / 5 < out["speed_mm_s"][k] < 5 * max(speeds)
 
 
 def test_sweep_works_on_the_bristle_robot_frame_kind(cli, capsys):

@@ -29,6 +29,7 @@ def run(args: argparse.Namespace) -> int:
                         "difference": r.difference,
                         "unit": r.unit,
                         "tolerance": r.tolerance,
+                        "uncertainty": r.uncertainty,
                         "within": r.within,
                         "note": r.note,
                         "flags": [f.as_dict() for f in r.flags],

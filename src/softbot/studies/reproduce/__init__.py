@@ -30,6 +30,10 @@ class Row:
     within: bool | None  # None where the paper gives no tolerance to judge by
     note: str = ""
     flags: tuple[Flag, ...] = ()  # the validity flags of the run behind the number (empty: clean)
+    # the number's standard error where it is a statistic (a gait's mean over cycles, batch means), in
+    # ``unit``; None where it is deterministic. Two runs of a chaotic gait under another arithmetic take
+    # other trajectories: their numbers differ by this spread, not by round-off
+    uncertainty: float | None = None
 
     @property
     def difference(self) -> float | None:

@@ -47,11 +47,12 @@ def outside(gaits: Iterable[gait.Gait]) -> str:
 
 
 def _row(quantity: str, paper: float | None, value: float | None, unit: str, tol: str, ok: bool | None,
-         note: str, gaits: Iterable[gait.Gait]) -> Row:
+         note: str, gaits: Iterable[gait.Gait], uncertainty: float | None = None) -> Row:
     out = outside(gaits)
     if out:
-        return Row(quantity, paper, value, unit, tol, None, f"outside the model ({out}): no verdict. " + note)
-    return Row(quantity, paper, value, unit, tol, ok, note)
+        return Row(quantity, paper, value, unit, tol, None, f"outside the model ({out}): no verdict. " + note,
+                   uncertainty=uncertainty)
+    return Row(quantity, paper, value, unit, tol, ok, note, uncertainty=uncertainty)
 
 
 def run(memo: Memo | None = None) -> list[Row]:
@@ -102,7 +103,7 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
         f"± {1e3 * g240.speed_sem:.2g} mm/s (standard error over {g240.measured_cycles} cycles; cycle spread "
         f"{1e3 * g240.speed_spread:.2g}); {g240.regime}; half time step {g240.dt_sensitivity:.1%}, "
         f"10 vs {g240.measured_cycles} cycles {g240.cycle_sensitivity:.1%}",
-        [g240],
+        [g240], 1e3 * g240.speed_sem,
     ))
     vs = cs.voltage_study(L, a, 240.0, body, memo)
     volts, speed, jump, steps = vs["volts"], 1e3 * vs["speed"], vs["jumping"], vs["step"]
@@ -138,7 +139,7 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
         abs(mean - FIG9[2]) <= 0.35 * FIG9[2],
         f"positive/negative step {pos:.3g}/{neg:.3g} um (paper {FIG9[0]}/{FIG9[1]}, printed as mm/s); the drive "
         "behind Fig. 9 is not stated",
-        [g120],
+        [g120], 1e6 * g120.speed_sem / 240.0,  # the mean step is the mean speed times the period
     ))
     rows.append(Row(
         "the paper's speed as a step per cycle (178.68 mm/s / 240 Hz)", PAPER_STEP, PAPER_SPEED / 240.0 * 1e3, "um",
