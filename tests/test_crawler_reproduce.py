@@ -49,8 +49,13 @@ def test_the_identified_thickness_puts_the_peak_mode_at_240_hz_and_is_labelled(r
 
 
 def test_the_speed_peak_of_the_identified_prototype_is_its_stated_resonance(rows):
+    """The curve has a second peak near 530 Hz whose height ties with 240 Hz's within two standard errors
+    (108.2 ± 3.5 against 100.2 ± 4.8 mm/s on this machine; under unoptimised AVX code 110.6 ± 3.1 against
+    124.2 ± 8.3): 240 Hz is the peak or one of the peaks the row names as tied, and a tie gives no verdict."""
     r = rows[PEAK]
-    assert abs(r.softbot - 240.0) <= 10.0, r.note  # the window's grid is 10 Hz
+    assert any(abs(f - 240.0) <= 10.0 for f in (r.softbot, *r.alternatives)), r.note  # the grid is 10 Hz
+    if r.alternatives:
+        assert r.within is None and "ties with it" in r.note
 
 
 @pytest.mark.xfail(strict=True, reason="the damping meant to be identified from the 40 V threshold cannot set it "
@@ -111,16 +116,19 @@ def test_rows_agree_under_another_blas_kernel_and_xla_isa(rows):
     those: a third of the reproduction."""
     env = {**os.environ, "OPENBLAS_CORETYPE": "Prescott", "XLA_FLAGS": "--xla_cpu_max_isa=AVX"}
     code = ("import json; from softbot.studies.reproduce import piezo_crawler as rep; "
-            "print(json.dumps({r.quantity: [r.softbot, r.within, r.uncertainty] for r in rep.prototype_rows()}))")
+            "print(json.dumps({r.quantity: [r.softbot, r.within, r.uncertainty, r.alternatives] "
+            "for r in rep.prototype_rows()}))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1200)
     assert out.returncode == 0, out.stderr[-2000:]
     other = json.loads(out.stdout.strip().splitlines()[-1])
     assert rows[SPEED].uncertainty is not None and rows[STEP].uncertainty is not None  # the gait rows state it
     for q in NUMERIC:
-        a, (b, within_b, u_b) = rows[q].softbot, other[q]
+        a, (b, within_b, u_b, alt_b) = rows[q].softbot, other[q]
         if a is None or b is None:
             assert a == b, q
             continue
         u = 3.0 * math.hypot(rows[q].uncertainty or 0.0, u_b or 0.0)
-        assert abs(a - b) <= max(0.10 * max(abs(a), abs(b)), u) + 1e-12, (q, a, b, u)
+        # a curve's peak may sit on either of two peaks that tie within their spread (the row names them)
+        pairs = [(x, y) for x in (a, *rows[q].alternatives) for y in (b, *alt_b)]
+        assert any(abs(x - y) <= max(0.10 * max(abs(x), abs(y)), u) + 1e-12 for x, y in pairs), (q, a, b, u)
         assert (rows[q].within is None) == (within_b is None), q

@@ -131,3 +131,22 @@ def test_batches_run_side_by_side_give_the_gaits_of_one_batch(monkeypatch):
         # speeds average to the gait's speed, the last 10 of them kept whole at 50 saves a cycle
         assert len(a.cycle_speeds) == 12 and np.mean(a.cycle_speeds) == pytest.approx(a.speed, rel=1e-9)
         assert a.trajectories["q"].shape[0] == gait.FULL_CYCLES * gait.SAVES and a.transient_cycles == 8
+
+
+def test_two_peaks_within_their_standard_errors_are_flagged_as_tied():
+    """A curve whose second peak lies within two combined standard errors of the first names it
+    (``tied_peaks``, flag ``peak_ambiguous``); a clearly lower one, or the peak's own neighbour, does not."""
+    from types import SimpleNamespace
+
+    def curve(speeds, sems):
+        return gait.SpeedCurve(tuple(SimpleNamespace(speed=v, speed_sem=s, frequency_hz=100.0 + 10 * i, flags=())
+                                     for i, (v, s) in enumerate(zip(speeds, sems, strict=True))))
+
+    sem = [0.001] * 7
+    tied = curve([0.01, 0.05, 0.108, 0.04, 0.02, 0.100, 0.03], [0.0, 0.0, 0.0035, 0.0, 0.0, 0.0048, 0.0])
+    assert tied.peak == 2 and tied.tied_peaks == (5,)
+    (flag,) = [f for f in tied.flags if f.name == "peak_ambiguous"]
+    assert flag.value == 150.0 and flag.limit == 120.0 and "ties" in flag.reason
+    assert curve([0.01, 0.05, 0.108, 0.04, 0.02, 0.090, 0.03], sem).tied_peaks == ()  # 18 sigma lower
+    assert curve([0.01, 0.107, 0.108, 0.04, 0.02, 0.03, 0.01], sem).tied_peaks == ()  # a neighbour: one peak
+    assert "peak_ambiguous" not in {f.name for f in curve([0.01, 0.05, 0.108, 0.04, 0.02, 0.09, 0.03], sem).flags}

@@ -151,8 +151,33 @@ class SpeedCurve:
         return self.peak in (0, len(self.gaits) - 1)
 
     @property
+    def tied_peaks(self) -> tuple[int, ...]:
+        """The other peaks (local maxima not next to the peak) whose speed is within ``TIE_SIGMAS``
+        combined standard errors of the peak's: the model then does not say which of them is the
+        fastest. A chaotic gait's speed is a mean over its measured cycles; another arithmetic (another
+        CPU) takes another trajectory and may put the largest value on the other peak (the crawler
+        prototype's 240 and 530 Hz peaks do so)."""
+        v, k = self.speeds, self.peak
+        sem = np.array([g.speed_sem if math.isfinite(g.speed_sem) else 0.0 for g in self.gaits])
+        out = []
+        for i in range(len(v)):
+            if abs(i - k) <= 1:
+                continue
+            local = (i == 0 or v[i] >= v[i - 1]) and (i == len(v) - 1 or v[i] >= v[i + 1])
+            if local and v[k] - v[i] <= TIE_SIGMAS * math.hypot(sem[k], sem[i]):
+                out.append(i)
+        return tuple(out)
+
+    @property
     def flags(self) -> tuple[Flag, ...]:
         out = [peak_at_edge_flag(self.gaits[self.peak].frequency_hz, "Hz")] if self.peak_at_edge else []
+        for i in self.tied_peaks:
+            g, pk = self.gaits[i], self.gaits[self.peak]
+            out.append(Flag("peak_ambiguous", g.frequency_hz, pk.frequency_hz,
+                            f"the peak at {g.frequency_hz:g} Hz ({1e3 * g.speed:.3g} ± {1e3 * g.speed_sem:.2g} mm/s) "
+                            f"ties with the fastest at {pk.frequency_hz:g} Hz ({1e3 * pk.speed:.3g} ± "
+                            f"{1e3 * pk.speed_sem:.2g} mm/s) within {TIE_SIGMAS:g} standard errors: which is the "
+                            "fastest is not determined (another arithmetic may pick the other)"))
         seen = {f.name for f in out}
         for g in self.gaits:  # each kind of bound once, at its first frequency
             for f in g.flags:
@@ -179,6 +204,7 @@ class SpeedCurve:
             "peak": {"freq_hz": self.gaits[k].frequency_hz, "speed_mm_s": 1e3 * float(self.speeds[k]),
                      "at_edge": self.peak_at_edge, "speed_sem_mm_s": 1e3 * self.gaits[k].speed_sem,
                      "dt_sensitivity": self.gaits[k].dt_sensitivity,
+                     "tied_freq_hz": [self.gaits[i].frequency_hz for i in self.tied_peaks],
                      "not_converged": self.gaits[k].not_converged},
             "amplitude": g0.amplitude,
             "amplitude_unit": g0.amplitude_unit,
@@ -199,6 +225,9 @@ class SpeedCurve:
             coords={"frequency": ("frequency", [g.frequency_hz for g in self.gaits], {"units": "Hz"})},
             attrs={**dataset_attrs(self), "amplitude": g0.amplitude, "amplitude_unit": g0.amplitude_unit},
         )
+
+
+TIE_SIGMAS = 2.0  # two peaks closer than this many combined standard errors tie (about 95 %)
 
 
 def peak_at_edge_flag(value: float, unit: str) -> Flag:

@@ -34,6 +34,8 @@ class Row:
     # ``unit``; None where it is deterministic. Two runs of a chaotic gait under another arithmetic take
     # other trajectories: their numbers differ by this spread, not by round-off
     uncertainty: float | None = None
+    # other values tied with this one within its spread (a speed curve's peaks: SpeedCurve.tied_peaks)
+    alternatives: tuple[float, ...] = ()
 
     @property
     def difference(self) -> float | None:

@@ -17,6 +17,7 @@ carries a validity flag (``not_converged``, ``modes_unresolved``, ``deflection_n
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 
 import numpy as np
@@ -33,7 +34,7 @@ PAPER_STEP = 60.0  # um "resolution" (Sec. 4)
 FIG9 = (89.13, 29.4, 59.73)  # positive, negative, mean step (um; printed as "mm/s")
 # flags that put a number outside the model (stance_slips is the stance's one-time slide: physics)
 OUTSIDE = ("not_converged", "modes_unresolved", "contact_unresolved", "deflection_not_small", "rotation_not_small",
-           "above_coercive_field", "peak_at_edge")
+           "above_coercive_field", "peak_at_edge", "peak_ambiguous")
 
 
 def outside(gaits: Iterable[gait.Gait]) -> str:
@@ -87,14 +88,20 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
     curve = gait.peak_checked(gait.SpeedCurve(tuple(gait.walk_batch(p, cs.PEAK_FREQS,
                                                                       np.full(len(cs.PEAK_FREQS), 120.0)))), p)
     pk = curve.gaits[curve.peak]
-    rows.append(_row(
+    ties = [curve.gaits[i] for i in curve.tied_peaks]
+    tie_flags = [f for f in curve.flags if f.name == "peak_ambiguous"]
+    row = _row(
         "speed peak of the prototype at 120 V (the identification's fact)", 240.0, pk.frequency_hz, "Hz", "±10 Hz",
         abs(pk.frequency_hz - 240.0) <= 10.0,
         f"{1e3 * pk.speed:.4g} ± {1e3 * pk.speed_sem:.2g} mm/s there; window {cs.PEAK_FREQS[0]:g}-"
         f"{cs.PEAK_FREQS[-1]:g} Hz every {cs.PEAK_FREQS[1] - cs.PEAK_FREQS[0]:g} Hz"
-        + ("; no peak in window" if curve.peak_at_edge else ""),
-        [pk] + ([] if not curve.peak_at_edge else [_edge(pk)]),
-    ))
+        + ("; no peak in window" if curve.peak_at_edge else "")
+        + "".join(f"; the peak at {g.frequency_hz:g} Hz ({1e3 * g.speed:.4g} ± {1e3 * g.speed_sem:.2g} mm/s) ties with "
+                  "it within two standard errors: which is the fastest is not determined" for g in ties),
+        [pk] + ([] if not curve.peak_at_edge else [_edge(pk)])
+        + [dataclasses.replace(pk, flags=tuple(tie_flags))] * bool(tie_flags),
+    )
+    rows.append(dataclasses.replace(row, alternatives=tuple(g.frequency_hz for g in ties)))
     g240 = gait.walk(robot, frequency=240.0, amplitude=120.0, prepared=p, check_dt=True)
     v240 = 1e3 * g240.speed
     rows.append(_row(
