@@ -83,7 +83,8 @@ __all__ = [
     "_compiled", "_run_items", "_solver", "batch_system", "check_walk_size", "checked", "contact_frequencies",
     "cores", "damping_at", "default_steps", "deflection", "deflection_flags", "drawing", "frame_motion", "gs",
     "half_step", "measured_cycles", "natural_frequencies_hz", "peak_at_edge_flag", "peak_checked", "prepare",
-    "settle_cycles", "speed_at_half_step", "system", "walk", "walk_batch", "walk_designs", "with_time_step_check",
+    "settle_cycles", "speed_at_half_step", "speeds_at_half_step", "system", "walk", "walk_batch", "walk_designs",
+    "with_time_step_check",
 ]
 
 
@@ -111,8 +112,16 @@ def speed_at_half_step(p: Prepared, frequency: float, amplitude: float, steps_pe
     n_meas = r.settings.measure_cycles if measure_cycles is None else measure_cycles
     n_cyc = (cycles if cycles is not None else
              (transient if transient is not None else settle_cycles(p, frequency)) + n_meas)
+    return speeds_at_half_step([(p, float(frequency), float(amplitude))], steps_per_cycle, n_cyc, n_meas)[0]
+
+
+def speeds_at_half_step(items: list[tuple[Prepared, float, float]], steps_per_cycle: int, cycles: int,
+                        measure_cycles: int) -> list[float]:
+    """``speed_at_half_step`` of several (robot, frequency, amplitude) items with one run length, in
+    one batch: a peak search's peaks (one per design of a ``sweep --peak-over`` batch) checked
+    together, where one by one each single-gait run paid the loop's whole per-step overhead."""
     solver = wk.MoreauJean(steps_per_cycle=2 * int(steps_per_cycle))
-    return _run_items([(p, float(frequency), float(amplitude))], solver, n_cyc, n_meas, False)[0].speed
+    return [g.speed for g in _run_items(list(items), solver, cycles, measure_cycles, False)]
 
 
 def _pairs(frequencies: np.ndarray, amplitudes: np.ndarray) -> list[tuple[float, float]]:

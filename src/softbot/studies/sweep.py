@@ -254,9 +254,10 @@ class Grid:
 
 
 def peak_point(kind: Kind, doc: dict[str, Any], peak: Axis, peak_of: str,
-               outs: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+               outs: list[dict[str, Any]] | None = None, check: bool = True) -> dict[str, Any]:
     """Outputs at the inner-axis value where ``peak_of`` is largest, plus ``peak_<axis>`` (in the
-    axis' unit) and ``peak_at_edge`` (the peak sits at an end of the searched range)."""
+    axis' unit) and ``peak_at_edge`` (the peak sits at an end of the searched range). ``check=False``
+    leaves out the kind's check of the peak (``checked_peaks`` does it for a batch's peaks at once)."""
     inner = kind.inner() if kind.inner is not None else None
     if outs is None and inner is not None:
         outs = inner.batched_outputs(doc, peak.path, si_values(peak))
@@ -268,11 +269,19 @@ def peak_point(kind: Kind, doc: dict[str, Any], peak: Axis, peak_of: str,
         raise InputError("--peak-of", f"output {peak_of!r} is not available; outputs: {have}")
     k = int(np.nanargmax(vals))
     out = dict(outs[k])
-    if inner is not None:  # the kind's check of the one point it reports (a walk's time step)
-        out = inner.peak_outputs(doc, peak.path, float(si_values(peak)[k]), out)
     out[f"peak_{peak.name}"] = float(peak.values[k])
     out["peak_at_edge"] = k in (0, len(vals) - 1)
+    if inner is not None and check:  # the kind's check of the one point it reports (a walk's time step)
+        (out,) = checked_peaks(kind, [doc], peak, [out])
     return out
+
+
+def checked_peaks(kind: Kind, docs: list[dict[str, Any]], peak: Axis,
+                  outs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The kind's check of each design's peak (``peak_point``'s outputs), all of them in one call."""
+    si = dict(zip(peak.values, si_values(peak), strict=True))
+    values = [float(si[o[f"peak_{peak.name}"]]) for o in outs]
+    return list(kind.inner().peaks_outputs(docs, peak.path, values, outs))
 
 
 def grid_flags(outputs: dict[str, np.ndarray], peak: Axis | None) -> tuple[Flag, ...]:
@@ -342,14 +351,26 @@ class KindOutputs:
                 res = inner.batched_points(docs, pk.path, si_values(pk))
             except Exception:
                 return got  # each point is then run (and its failure recorded) on its own
+            peaks: dict[tuple[int, ...], tuple[dict[str, Any], dict[str, Any]]] = {}
             for idx, d, outs in zip(chunk, docs, res, strict=True):
                 if isinstance(outs, Exception):
                     got[idx] = outs
                     continue
                 try:
-                    got[idx] = peak_point(self.kind, d, pk, self.peak_of, outs)
+                    peaks[idx] = (d, peak_point(self.kind, d, pk, self.peak_of, outs, check=False))
                 except Exception as exc:
                     got[idx] = exc
+            if peaks:  # the batch's peaks checked together (one batch, not one single-gait run each)
+                try:
+                    checked = checked_peaks(self.kind, [d for d, _ in peaks.values()], pk,
+                                            [o for _, o in peaks.values()])
+                    got.update(zip(peaks, checked, strict=True))
+                except Exception:
+                    for idx, (d, o) in peaks.items():  # one by one: each failure recorded at its point
+                        try:
+                            got[idx] = checked_peaks(self.kind, [d], pk, [o])[0]
+                        except Exception as exc:
+                            got[idx] = exc
             return got
 
         chunks = [points[start:start + per] for start in range(0, len(points), per)]

@@ -138,17 +138,36 @@ def walk_file(path: str, sets: dict[str, str], request: WalkRequest) -> Walked:
 def peak_outputs(doc: dict[str, Any], path: str, value: float, out: dict[str, Any]) -> dict[str, Any]:
     """The outputs ``out`` of a peak search's peak (at ``value`` of the drive field ``path``) with the
     peak's time-step check: that gait rerun with half the search's time step (``sweep --peak-over``)."""
-    which = _drive_field(doc, path)
-    robot = load(doc)
-    p = gait.prepare(robot)
-    f, a = (value, robot.amplitude) if which == "frequency" else (robot.frequency, value)
-    fine = gait.speed_at_half_step(p, f, a, int(out["steps_per_cycle"]), transient=int(out["transient_cycles"]))
-    res = dict(out)
-    dt = gait.gs.dt_sensitivity(1e-3 * float(out["speed_mm_s"]), fine, f)
-    res["dt_sensitivity"] = dt
-    cs = float(out.get("cycle_sensitivity", 0.0))
-    res["not_converged"] = gait.gs.not_converged(cs, dt, robot.settings.measure_cycles) is not None
-    return res
+    return peaks_outputs([doc], path, [value], [out])[0]
+
+
+def peaks_outputs(docs: list[dict[str, Any]], path: str, values: list[float],
+                  outs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``peak_outputs`` of several designs' peaks; the peaks that share a run length (steps per cycle,
+    transient and measured cycles: one ``batched_points`` batch) are rerun together, in one batch."""
+    robots = [load(d) for d in docs]
+    preps = [gait.prepare(r) for r in robots]
+    items: list[tuple[gait.Prepared, float, float]] = []
+    for doc, r, p, v in zip(docs, robots, preps, values, strict=True):
+        which = _drive_field(doc, path)
+        items.append((p, float(v), r.amplitude) if which == "frequency" else (p, r.frequency, float(v)))
+    groups: dict[tuple[int, int, int], list[int]] = {}
+    for i, (r, out) in enumerate(zip(robots, outs, strict=True)):
+        key = (int(out["steps_per_cycle"]), int(out["transient_cycles"]), r.settings.measure_cycles)
+        groups.setdefault(key, []).append(i)
+    fine: dict[int, float] = {}
+    for (steps, transient, n_meas), idx in groups.items():
+        speeds = gait.speeds_at_half_step([items[i] for i in idx], steps, transient + n_meas, n_meas)
+        fine.update(zip(idx, speeds, strict=True))
+    results = []
+    for i, (r, out) in enumerate(zip(robots, outs, strict=True)):
+        res = dict(out)
+        dt = gait.gs.dt_sensitivity(1e-3 * float(out["speed_mm_s"]), fine[i], items[i][1])
+        res["dt_sensitivity"] = dt
+        cs = float(out.get("cycle_sensitivity", 0.0))
+        res["not_converged"] = gait.gs.not_converged(cs, dt, r.settings.measure_cycles) is not None
+        results.append(res)
+    return results
 
 
 def _drive_field(doc: dict[str, Any], path: str) -> str:
