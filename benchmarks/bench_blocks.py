@@ -23,7 +23,7 @@ from softbot.analyses.bending import solve_blocks_checked, solve_chain, solve_ch
 from softbot.components import dea_block as blk
 from softbot.models.chain import make_chain
 from softbot.models.designs import design
-from softbot.studies.table import lookup_table
+from softbot.studies.engines.table import lookup_table
 
 
 def _best(fn, repeat=5):

@@ -46,8 +46,8 @@ def run() -> dict[str, Any]:
     from softbot.components.dea_block import G
     from softbot.interfaces.dask_sweep import cluster
     from softbot.robotfile.document import load_robot_file
-    from softbot.studies import sweep as sw
-    from softbot.studies.table import chunked_table
+    from softbot.studies.engines import sweep as sw
+    from softbot.studies.engines.table import chunked_table
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this file
     doc = load_robot_file(ROBOT)

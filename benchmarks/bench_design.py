@@ -23,10 +23,10 @@ import numpy as np
 import softbot  # noqa: F401
 from baseline_numpy import block_constants, fsolve_chain
 from softbot.analyses.chain_batch import solve_design_chains
+from softbot.analyses.design.design_chain import design_chain, design_table
+from softbot.analyses.design.design_inputs import parse_target
 from softbot.components import dea_block as blk
 from softbot.models.designs import N_DESIGNS, design
-from softbot.studies.design_chain import design_chain, design_table
-from softbot.studies.design_inputs import parse_target
 
 
 def _timed(fn):

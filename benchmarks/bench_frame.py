@@ -85,7 +85,7 @@ def bench_sweep() -> tuple[dict, Any]:
     import softbot  # noqa: F401
     from softbot.analyses.harmonic import frequency_response
     from softbot.robotfile.frame_robot import load as load_frame
-    from softbot.studies.reproduce.bristle_robot import load_doc
+    from softbot.studies.papers.reproduce.bristle_robot import load_doc
 
     robot = load_frame(load_doc())
     m = robot.model

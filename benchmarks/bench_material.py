@@ -22,8 +22,8 @@ import numpy as np
 
 import softbot  # noqa: F401
 from softbot.laws.elastomer_models import SEARCH, parse_model
-from softbot.studies import material_fit as mf
-from softbot.studies.material_data import read_curve
+from softbot.studies.materials import material_fit as mf
+from softbot.studies.materials.material_data import read_curve
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "softbot" / "data" / "elastomer_tests" / "vhb4910_hossain2012"
 

@@ -24,7 +24,7 @@ from baseline_walk import simulate_numpy
 from softbot.analyses import gait
 from softbot.analyses import walking as wk
 from softbot.robotfile.document import load_robot_file, with_values
-from softbot.studies.walking import load
+from softbot.studies.kinds.walk_answers import load
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
 
@@ -68,8 +68,8 @@ def _engine_case() -> dict[str, Any]:
 
 
 def _leg_study_case() -> dict[str, Any]:
-    from softbot.studies import sweep as sw
-    from softbot.studies.kinds import kind_module
+    from softbot.studies.engines import sweep as sw
+    from softbot.studies.kinds.registry import kind_module
 
     doc = load_robot_file(EXAMPLE)
     axes = [sw.parse_axis(doc, "leg_length=40:70:10mm"), sw.parse_axis(doc, "leg_angle=30,45,60,75deg")]
@@ -80,7 +80,7 @@ def _leg_study_case() -> dict[str, Any]:
     wall = time.perf_counter() - t0
     n_sys = 16 * len(peak.values)
     from softbot.analyses import gait
-    from softbot.studies.walking import load
+    from softbot.studies.kinds.walk_answers import load
 
     p = gait.prepare(load(doc))
     cycles = gait.settle_cycles(p, peak.values) + p.robot.settings.measure_cycles

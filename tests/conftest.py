@@ -90,9 +90,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 @pytest.fixture(scope="session")
 def study_memo() -> Any:
-    """One Memo (softbot.studies.memo) for the session: the reproductions and the studies they are built
+    """One Memo (softbot.studies.engines.memo) for the session: the reproductions and the studies they are built
     on computed once, whichever test asks first."""
-    from softbot.studies.memo import Memo
+    from softbot.studies.engines.memo import Memo
 
     return Memo()
 
@@ -100,7 +100,7 @@ def study_memo() -> Any:
 @pytest.fixture(scope="session")
 def bristle_rows(study_memo: Any) -> dict[str, Any]:
     """``softbot reproduce bristle-robot``'s rows by quantity, computed once per test session."""
-    from softbot.studies.reproduce import bristle_robot
+    from softbot.studies.papers.reproduce import bristle_robot
 
     return {r.quantity: r for r in bristle_robot.run(study_memo)}
 
@@ -108,7 +108,7 @@ def bristle_rows(study_memo: Any) -> dict[str, Any]:
 @pytest.fixture(scope="session")
 def bristle_computed(study_memo: Any) -> Callable[..., Any]:
     """The bristle robot's modal study (``reproduce.bristle_robot.computed``) per payload, once per session."""
-    from softbot.studies.reproduce import bristle_robot
+    from softbot.studies.papers.reproduce import bristle_robot
 
     def get(payload: str = "0 g") -> Any:
         return bristle_robot.computed(payload, study_memo)
@@ -119,7 +119,7 @@ def bristle_computed(study_memo: Any) -> Callable[..., Any]:
 @pytest.fixture(scope="session")
 def bristle_walk_computed(study_memo: Any) -> Any:
     """Every walking number of the bristle robot's docs and reproduction (``bristle_walk.computed``), once."""
-    from softbot.studies import bristle_walk
+    from softbot.studies.papers import bristle_walk
 
     return bristle_walk.computed(study_memo)
 
@@ -127,6 +127,6 @@ def bristle_walk_computed(study_memo: Any) -> Any:
 @pytest.fixture(scope="session")
 def crawler_rows(study_memo: Any) -> dict[str, Any]:
     """``softbot reproduce piezo-crawler``'s rows by quantity, computed once per test session."""
-    from softbot.studies.reproduce import piezo_crawler
+    from softbot.studies.papers.reproduce import piezo_crawler
 
     return {r.quantity: r for r in piezo_crawler.run(study_memo)}

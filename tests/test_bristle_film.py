@@ -11,7 +11,7 @@ import pytest
 
 from softbot.laws import viscoelastic as ve
 from softbot.laws.hyperelastic import NeoHookean
-from softbot.studies import bristle_film as bf
+from softbot.studies.papers import bristle_film as bf
 
 MU_EQ, MU_B, TAU = 10e3, 17e3, 2.0
 FITTED = {"stretch_min": 1.0, "stretch_max": 4.0, "rate_min_per_s": 0.02, "rate_max_per_s": 0.1}

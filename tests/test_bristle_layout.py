@@ -1,4 +1,4 @@
-"""The bristle robot's appendix and pad layout (softbot.studies.bristle_layout), identified with L_BD from
+"""The bristle robot's appendix and pad layout (softbot.studies.papers.bristle_layout), identified with L_BD from
 two stated conditions: rollers at D, D' give the FEM's 22.79 Hz (sec. 2.4.2), and the robot standing on
 its pads moves as the paper's scheme says (D horizontal, the appendices rotating about D, sec. 2.4.1),
 so its on-pads fundamental is the supported one."""
@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from softbot.studies import bristle_layout as bl
+from softbot.studies.papers import bristle_layout as bl
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
 """The bristle robot of Calabrese et al. (2019): reproduction of the stated numbers, with tolerances
-and reasons (softbot.studies.reproduce.bristle_robot), and the physics the paper argues with."""
+and reasons (softbot.studies.papers.reproduce.bristle_robot), and the physics the paper argues with."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import softbot  # noqa: F401
-from softbot.studies.reproduce.bristle_robot import load_doc
+from softbot.studies.papers.reproduce.bristle_robot import load_doc
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def test_fem_f1_is_the_identification_fact(c) -> None:
 
 
 def test_stiffness_and_modal_mass_beside_the_papers_implied_values(c) -> None:
-    from softbot.studies.reproduce.bristle_robot import PAPER_K_D, paper_modal_mass_per_half
+    from softbot.studies.papers.reproduce.bristle_robot import PAPER_K_D, paper_modal_mass_per_half
 
     # the paper's 0.25 N for a 1 mm change of D-D' is 500 N/m at D; with 22.79 Hz that is 24.4 g per half
     assert PAPER_K_D == 500.0
@@ -244,7 +244,7 @@ def test_static_stiffness_at_D_equals_a_hand_calculation_for_a_portal() -> None:
     # spring k between D and D'): a horizontal force X at D bends the column with M = X y and the beam
     # with M = X h, and compresses the beam by X a / EA, so (Castigliano)
     #   δ_D / X = (h³/3 + h² a) / EI + a / EA,   k_D = 1 / that + 2k  (the spring sees 2 δ_D).
-    from softbot.studies import fit as fitting
+    from softbot.studies.engines import fit as fitting
 
     E, b, t, a, h, k = 1.172e9, 0.020, 1.5e-3, 0.040, 0.030, 29.85
     EI, EA = E * b * t**3 / 12, E * b * t

@@ -1,5 +1,5 @@
 """The bristle robot of Calabrese et al. (2019) on its pads, through softbot's walking engine
-(softbot.studies.bristle_walk): symmetry, the direction of travel, the pads, and the speed against the
+(softbot.studies.papers.bristle_walk): symmetry, the direction of travel, the pads, and the speed against the
 measured peak. The friction pairs are the REPRESENTATIVE entries of bristle_pads.toml (not measured)."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import pytest
 
 import softbot  # noqa: F401
 from softbot.interfaces.cli import main as cli_main
-from softbot.studies import bristle_walk as bw
-from softbot.studies.reproduce.bristle_robot import example_path, load_doc
+from softbot.studies.papers import bristle_walk as bw
+from softbot.studies.papers.reproduce.bristle_robot import example_path, load_doc
 
 # One batch shape and one engine setting for the physics checks (one compilation): below, near and
 # above the resonance; 24 cycles of which the last 8 are measured (the gaits are periodic).

@@ -1,7 +1,7 @@
 """The bristle robot's walking numbers as the reproduction and the docs report them: run inside the
 engine's time-step and stance validity, marked outside the model where the small-deflection bound is
 exceeded, the same under another BLAS kernel and XLA ISA, and the docs' table from the same code path
-as ``softbot reproduce bristle-robot`` (softbot.studies.bristle_walk.speed_curve)."""
+as ``softbot reproduce bristle-robot`` (softbot.studies.papers.bristle_walk.speed_curve)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from softbot.studies.reproduce.bristle_robot import _judged, outside
+from softbot.studies.papers.reproduce.bristle_robot import _judged, outside
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "bristle_robot.md"
 CHECK = [17.0, 22.5, 28.0]  # Hz: below, at and above the peak
@@ -63,7 +63,7 @@ def test_docs_walking_numbers_are_the_reproductions(table_curve) -> None:
 def test_speeds_hold_under_another_blas_kernel_and_isa(table_curve) -> None:
     env = dict(os.environ, OPENBLAS_CORETYPE="Prescott", XLA_FLAGS="--xla_cpu_max_isa=AVX", JAX_PLATFORMS="cpu")
     n = int(table_curve["steps_per_cycle"])  # the table's step, so only the arithmetic differs
-    code = ("import json, softbot; from softbot.studies import bristle_walk as bw; "
+    code = ("import json, softbot; from softbot.studies.papers import bristle_walk as bw; "
             f"print(json.dumps([g.speed for g in bw.speeds(bw.robot(), {CHECK!r}, steps={n})]))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -11,8 +11,8 @@ from softbot.components import dea_block as blk
 from softbot.errors import InputError
 from softbot.models.designs import design
 from softbot.results import Result
-from softbot.studies.calibrate import calibrate, make_predictor
-from softbot.studies.measurements import Measurements, read_measurements
+from softbot.studies.engines.calibrate import calibrate, make_predictor
+from softbot.studies.materials.measurements import Measurements, read_measurements
 
 TRUTH = {"E_NiTi": 44e9, "A_lambda1": 0.945, "A_lambda2": 0.925}
 
@@ -113,7 +113,7 @@ def test_square_system_without_a_solution_is_not_converged():
 
 def test_exactly_determined_fit_recovers_planted_t0_and_h_c_from_the_range_ends():
     """A table made with planted t0, h_c; its smallest and largest angle (0 V, no load) are the data."""
-    from softbot.studies.identify import range_end_rows, table_range
+    from softbot.studies.papers.identify import range_end_rows, table_range
 
     planted = {"t0": 35e-6, "h_c": 12e-3}
     lo, i_lo, hi, i_hi = table_range(planted)

@@ -18,8 +18,8 @@ from softbot.analyses.equilibrium import Newton
 from softbot.components import dea_block as blk
 from softbot.errors import InputError
 from softbot.interfaces.cli.main import main
-from softbot.studies.calibrate import calibrate, envelope_flags, search_bound_flags
-from softbot.studies.measurements import parse_measurements
+from softbot.studies.engines.calibrate import calibrate, envelope_flags, search_bound_flags
+from softbot.studies.materials.measurements import parse_measurements
 
 HEADER = "D [mm],L [mm],lambda1,voltage [kV],load [g],theta [deg]"
 E_TRUE = 44e9  # the angles are the model's at this E_NiTi (the default is 50.2 GPa: the fit has somewhere to go)

@@ -10,10 +10,10 @@ import pytest
 
 from softbot.analyses.chain_batch import solve_design_chains
 from softbot.analyses.chain_bounds import angle_grid, cone_distance, enclose, prefix_lower_bounds, rest_bounds
+from softbot.analyses.design.design_chain import design_table
 from softbot.components import dea_block as blk
 from softbot.models import chain as ch
 from softbot.models.kinematics import arc_point
-from softbot.studies.design_chain import design_table
 
 IDS = [1, 4, 21, 35, 36, 50, 63, 84]
 TABLE = design_table(IDS)

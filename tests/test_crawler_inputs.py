@@ -1,4 +1,4 @@
-"""What the crawler's headline numbers depend on (softbot.studies.crawler_inputs): every inferred input the
+"""What the crawler's headline numbers depend on (softbot.studies.papers.crawler_inputs): every inferred input the
 issue names has its variants, and the short runs move the way the physics says."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 import softbot  # noqa: F401
 from softbot.interfaces.plots_walk import plot_crawler_sensitivity
-from softbot.studies import crawler_inputs as cri
+from softbot.studies.papers import crawler_inputs as cri
 
 
 def test_every_inferred_input_has_variants_and_the_file_comes_first():

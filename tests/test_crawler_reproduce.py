@@ -16,8 +16,8 @@ import pytest
 
 import softbot  # noqa: F401
 from softbot.interfaces.cli import main as cli_main
-from softbot.studies import crawler_identify as ci
-from softbot.studies.reproduce import piezo_crawler as rep
+from softbot.studies.papers import crawler_identify as ci
+from softbot.studies.papers.reproduce import piezo_crawler as rep
 
 IDENT = "identified: body thickness (free symmetric mode at the stated 240 Hz resonance)"
 PEAK = "speed peak of the prototype at 120 V (the identification's fact)"
@@ -115,7 +115,7 @@ def test_rows_agree_under_another_blas_kernel_and_xla_isa(rows):
     prototype's rows (the spike and leg rows are an order and a count), so the other process computes only
     those: a third of the reproduction."""
     env = {**os.environ, "OPENBLAS_CORETYPE": "Prescott", "XLA_FLAGS": "--xla_cpu_max_isa=AVX"}
-    code = ("import json; from softbot.studies.reproduce import piezo_crawler as rep; "
+    code = ("import json; from softbot.studies.papers.reproduce import piezo_crawler as rep; "
             "print(json.dumps({r.quantity: [r.softbot, r.within, r.uncertainty, r.alternatives] "
             "for r in rep.prototype_rows()}))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1200)

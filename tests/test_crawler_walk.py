@@ -21,7 +21,7 @@ from softbot.models import crawler_statics as cst
 from softbot.models.actuators import point_load
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.robotfile.frame import builder_from_doc
-from softbot.studies.walking import free_document, load
+from softbot.studies.kinds.walk_answers import free_document, load
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
 

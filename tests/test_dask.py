@@ -26,8 +26,8 @@ from softbot.interfaces import writers  # noqa: E402
 from softbot.interfaces.dask_sweep import DaskExecutor, cluster  # noqa: E402
 from softbot.interfaces.sweep_store import SweepStore  # noqa: E402
 from softbot.robotfile.document import load_robot_file  # noqa: E402
-from softbot.studies import sweep as sw  # noqa: E402
-from softbot.studies.frame_outputs import sweep_outputs  # noqa: E402
+from softbot.studies.engines import sweep as sw  # noqa: E402
+from softbot.studies.engines.frame_outputs import sweep_outputs  # noqa: E402
 
 ROBOT = Path(__file__).with_name("clamped_mass_beam.toml")
 
@@ -158,7 +158,7 @@ def test_cli_sweep_with_two_workers_writes_the_in_process_file(tmp_path: Path,
 
 
 def test_a_running_scheduler_and_the_design_exploration(executor: DaskExecutor) -> None:
-    from softbot.studies import design_robot as dr
+    from softbot.studies.engines import design_robot as dr
 
     doc = load_robot_file(ROBOT)
     ref = sw.run_sweep(doc, _axes(doc), chunk=5)

@@ -26,7 +26,7 @@ from softbot.components.dea_block import G  # noqa: E402
 from softbot.interfaces import writers  # noqa: E402
 from softbot.interfaces.dask_sweep import DaskExecutor, cluster  # noqa: E402
 from softbot.interfaces.sweep_store import SweepStore  # noqa: E402
-from softbot.studies.table import Table, chunked_table  # noqa: E402
+from softbot.studies.engines.table import Table, chunked_table  # noqa: E402
 
 VOLTS = np.array([0.0, 4e3])
 LOADS = np.array([0.0, 3e-3 * G])

@@ -13,8 +13,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from softbot.analyses.bending import solve_chain, sweep_chain
+from softbot.analyses.bending import path_to, solve_chain, sweep_chain
 from softbot.analyses.chain_batch import ldl_solve, solve_design_chains
+from softbot.analyses.design.design_chain import design_chain, design_table
+from softbot.analyses.design.design_gripper import design_gripper
+from softbot.analyses.design.design_inputs import parse_target
 from softbot.analyses.grasp import grasp
 from softbot.components import dea_block as blk
 from softbot.interfaces.cli.main import main
@@ -22,10 +25,6 @@ from softbot.models.chain import make_chain
 from softbot.models.designs import design
 from softbot.models.gripper import Gripper, make_finger
 from softbot.results import Result, dumps
-from softbot.studies.chain_outputs import path_to
-from softbot.studies.design_chain import design_chain, design_table
-from softbot.studies.design_gripper import design_gripper
-from softbot.studies.design_inputs import parse_target
 from test_cli_startup import _cli
 
 IDS = [4, 21, 35, 36, 63]  # a subset of the table keeps the searches fast

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from softbot.robotfile.document import load_robot_file
-from softbot.studies import design_robot as dr
-from softbot.studies.sweep import parse_axis, run_sweep
+from softbot.studies.engines import design_robot as dr
+from softbot.studies.engines.sweep import parse_axis, run_sweep
 
 ROBOT = Path(__file__).with_name("clamped_mass_beam.toml")
 
@@ -98,7 +98,7 @@ def test_cli_design_writes_its_landscape_and_resumes_it(tmp_path: Path, capsys: 
     import xarray as xr
 
     from softbot.interfaces.cli.main import main
-    from softbot.studies import sweep as sw
+    from softbot.studies.engines import sweep as sw
 
     args = ["design", str(ROBOT), "--minimize", "f1_hz", "--free", "mass_x=30:70mm", "--choose",
             "thickness=0.8,1mm", "--samples", "4", "--starts", "1", "--max-evals", "20", "--chunk", "3", "--json"]

@@ -56,7 +56,7 @@ def test_device_gpu_is_refused_in_one_line_without_one() -> None:
 def test_gpu_equals_cpu_to_1e9() -> None:
     import jax
 
-    from softbot.studies.table import lookup_table
+    from softbot.studies.engines.table import lookup_table
 
     volts, loads = np.linspace(0.0, 4e3, 9), np.array([0.0, 1e-3])
     with jax.default_device(jax.devices("cpu")[0]):

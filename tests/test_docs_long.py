@@ -40,19 +40,20 @@ class Reached(BaseException):  # noqa: N818 - not an error: the command got as f
 
 # the analysis each command ends in, by its first words: (module, name) replaced by the stop
 STOPS = {
-    ("walk",): ("softbot.studies.walking", "walk"),
-    ("sweep",): ("softbot.studies.sweep", "run_sweep"),
+    ("walk",): ("softbot.studies.kinds.walk_answers", "walk"),
+    ("sweep",): ("softbot.studies.engines.sweep", "run_sweep"),
     ("demo",): ("softbot.interfaces.report.demo", "run_demo"),
-    ("design", "chain"): ("softbot.studies.design_chain", "design_chain"),
-    ("design", "gripper"): ("softbot.studies.design_gripper", "design_gripper"),
-    ("design",): ("softbot.studies.design_robot", "design"),
-    ("material", "fit"): ("softbot.studies.material_fit", "fit"),
+    ("design", "chain"): ("softbot.analyses.design.design_chain", "design_chain"),
+    ("design", "gripper"): ("softbot.analyses.design.design_gripper", "design_gripper"),
+    ("design",): ("softbot.studies.engines.design_robot", "design"),
+    ("material", "fit"): ("softbot.studies.materials.material_fit", "fit"),
 }
 
 # the reproductions' rows, by study: the session fixture (tests/conftest.py) and the xdist group whose
 # worker computes them for the reproduction's own tests
-SESSION = {"bristle-robot": ("bristle_rows", "bristle-robot", "softbot.studies.reproduce.bristle_robot"),
-           "piezo-crawler": ("crawler_rows", "test_crawler_reproduce", "softbot.studies.reproduce.piezo_crawler")}
+SESSION = {"bristle-robot": ("bristle_rows", "bristle-robot", "softbot.studies.papers.reproduce.bristle_robot"),
+           "piezo-crawler": ("crawler_rows", "test_crawler_reproduce",
+                             "softbot.studies.papers.reproduce.piezo_crawler")}
 
 
 def _entry(block: Any, command: str) -> dict[str, str] | None:

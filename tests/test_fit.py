@@ -1,4 +1,4 @@
-"""softbot fit: named robot-file parameters fitted to stated outputs (softbot.studies.fit)."""
+"""softbot fit: named robot-file parameters fitted to stated outputs (softbot.studies.engines.fit)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 
 import softbot  # noqa: F401
 from softbot.errors import InputError
-from softbot.studies import fit as F
-from softbot.studies.frame_answers import vertex
+from softbot.studies.engines import fit as F
+from softbot.studies.kinds.frame_answers import vertex
 
 
 def cantilever(E: str = "1 GPa", tip: str = "2 g", k1: str = "10 N/m", k2: str = "20 N/m") -> dict:
@@ -107,7 +107,7 @@ def test_a_parameter_no_target_sees_is_held_and_reported() -> None:
 
 
 def test_implicit_jacobian_equals_finite_differences_on_the_bristle_robot() -> None:
-    from softbot.studies.reproduce.bristle_robot import load_doc
+    from softbot.studies.papers.reproduce.bristle_robot import load_doc
 
     doc = load_doc()
     ps = [F.parameter(doc, n) for n in ("L_BD", "k_DEA", "m_pads", "sections.central.thickness")]
@@ -143,7 +143,7 @@ def test_walk_outputs_are_a_kind_not_a_dependency(monkeypatch) -> None:
         F.evaluate(cantilever(), ["walk.speed_mm_s"])
     # a kind added to the registry is used as is, its outputs converted to SI by their units
     from softbot import validity
-    from softbot.studies import kinds
+    from softbot.studies.kinds import registry as kinds
 
     demo = kinds.Kind("demo", read=lambda doc: doc, answers=lambda doc, n: None, envelope=validity.FRAME,
                       outputs=(kinds.Output("x_mm", "mm", "a demo length", lambda a: 1.0, aliases=("demo.x",)),))

@@ -69,7 +69,7 @@ def test_response_json_keys(capsys, tmp_path) -> None:
 
 def test_reproduce_lists_the_papers_numbers(capsys, monkeypatch, bristle_rows) -> None:
     # the command prints the reproduction's rows: the session's one run of them (3 CPU minutes), not a second
-    from softbot.studies.reproduce import bristle_robot
+    from softbot.studies.papers.reproduce import bristle_robot
 
     monkeypatch.setattr(bristle_robot, "run", lambda: list(bristle_rows.values()))
     out = run_json(capsys, "reproduce", "bristle-robot")

@@ -12,8 +12,8 @@ import xarray as xr
 import softbot  # noqa: F401
 from softbot.interfaces import writers
 from softbot.results import Result
-from softbot.studies import frame_outputs
-from softbot.studies.reproduce.bristle_robot import load_doc
+from softbot.studies.engines import frame_outputs
+from softbot.studies.papers.reproduce.bristle_robot import load_doc
 
 
 def test_payload_sweep_matches_rebuilt_models(tmp_path, bristle_computed) -> None:
@@ -36,7 +36,7 @@ def test_payload_sweep_through_the_one_sweep_equals_the_rebuilt_path() -> None:
     pay = np.array([0.0, 9e-3, 20e-3])
     fast = frame_outputs.payload_sweep(doc, pay)  # the batched path (linear mass update)
     # the plain path (each point rebuilt from the robot file with the payload set) agrees
-    from softbot.studies.sweep import parse_axis, run_sweep
+    from softbot.studies.engines.sweep import parse_axis, run_sweep
 
     rebuilt = types.SimpleNamespace(method="rebuilt at each point", point=frame_outputs.Modes(2).point)
     plain = run_sweep(doc, [parse_axis(doc, "payload=0,9,20g")], outputs=rebuilt)
@@ -73,7 +73,7 @@ def test_speed_sweep_file_round_trip(tmp_path, bristle_computed) -> None:
 
 
 def test_robot_kind_sweep_outputs(bristle_computed) -> None:
-    from softbot.studies.kinds import kind_of
+    from softbot.studies.kinds.registry import kind_of
 
     doc = load_doc()
     out = kind_of(doc).evaluate(doc)

@@ -14,7 +14,7 @@ import softbot  # noqa: F401
 from softbot.analyses import gait, gait_run
 from softbot.analyses import gait_stats as gs
 from softbot.robotfile.document import load_robot_file, with_values
-from softbot.studies.walking import load
+from softbot.studies.kinds.walk_answers import load
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
 

@@ -64,7 +64,7 @@ def test_light_object_is_held_heavy_is_not():
 
 def test_paper_gripper_holds_with_identified_defaults_but_not_with_the_earlier_ones():
     """The paper's experiment picks up and holds the 8 g object (Section 4.3)."""
-    from softbot.studies.gripper_check import RAMP, paper_gripper
+    from softbot.studies.papers.gripper_check import RAMP, paper_gripper
 
     r = grasp(paper_gripper(), RAMP)
     assert r.converged and not r.separated and r.reaches_required
@@ -74,7 +74,7 @@ def test_paper_gripper_holds_with_identified_defaults_but_not_with_the_earlier_o
 
 
 def test_friction_threshold_and_base_gap_decide_the_grasp():
-    from softbot.studies.gripper_check import RAMP, _with, paper_gripper
+    from softbot.studies.papers.gripper_check import RAMP, _with, paper_gripper
 
     g = paper_gripper()
     r = grasp(g, RAMP)

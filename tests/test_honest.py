@@ -103,7 +103,7 @@ def test_modes_of_a_free_frame_are_its_rigid_body_and_elastic_modes(capsys: pyte
     assert out["converged"] and out["residual"] < 1e-6  # K φ = ω² M φ of each elastic mode
     from softbot.analyses import gait
     from softbot.robotfile.document import load_robot_file
-    from softbot.studies.walking import load
+    from softbot.studies.kinds.walk_answers import load
 
     walk_f = gait.natural_frequencies_hz(gait.prepare(load(load_robot_file(str(CRAWLER)))))
     walk_f = np.asarray(walk_f)[np.asarray(walk_f) > 1e-6]
@@ -111,7 +111,7 @@ def test_modes_of_a_free_frame_are_its_rigid_body_and_elastic_modes(capsys: pyte
 
 
 def test_a_reproduce_row_shows_the_flags_of_its_run() -> None:
-    from softbot.studies.reproduce import Row
+    from softbot.studies.papers.reproduce import Row
 
     r = Row("x", 1.0, 1.0, "", "-", True, flags=(Flag("above_breakdown", 1.1e8, 8e7, "r"),))
     assert r.flags[0].name == "above_breakdown"  # the building-blocks rows are filled by their run

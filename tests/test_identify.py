@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from softbot.components import dea_block as blk
-from softbot.studies.identify import STATED_RANGE_DEG, identify
+from softbot.studies.papers.identify import STATED_RANGE_DEG, identify
 
 
 def test_defaults_are_what_the_stated_range_identifies():

@@ -13,7 +13,8 @@ import pytest
 
 from softbot.errors import InputError
 from softbot.robotfile.document import kind_name, load_robot_file, with_values
-from softbot.studies import fit, kinds
+from softbot.studies.engines import fit
+from softbot.studies.kinds import registry as kinds
 from softbot.units import ureg
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,7 +72,7 @@ def test_the_kind_is_decided_once_when_the_file_is_read() -> None:
 
 def test_sweep_fit_and_the_cli_give_one_chain_output_the_same_name_and_value(tmp_path, capsys) -> None:
     from softbot.interfaces.cli.main import main
-    from softbot.studies import sweep as sw
+    from softbot.studies.engines import sweep as sw
 
     p = tmp_path / "chain.toml"
     p.write_text(CHAIN)

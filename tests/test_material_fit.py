@@ -11,8 +11,8 @@ import pytest
 
 from softbot.interfaces.cli.main import main
 from softbot.laws.elastomer_models import parse_model
-from softbot.studies import material_fit as mf
-from softbot.studies.material_data import Curve, curve_csv_text, read_curve
+from softbot.studies.materials import material_fit as mf
+from softbot.studies.materials.material_data import Curve, curve_csv_text, read_curve
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "softbot" / "data" / "elastomer_tests" / "vhb4910_hossain2012"
 SMALL = "neo_hookean+maxwell"

@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 
 from softbot.components.dea_block import G
 from softbot.errors import InputError
-from softbot.studies.measurements import parse_measurements
+from softbot.studies.materials.measurements import parse_measurements
 
 HEADER = "D [mm],L [mm],lambda1,voltage [kV],load [g],theta [deg]"
 

@@ -1,4 +1,4 @@
-"""A study's memory (softbot.studies.memo): each result computed once per key in the Memo its caller
+"""A study's memory (softbot.studies.engines.memo): each result computed once per key in the Memo its caller
 holds, nothing kept between callers, and what it returns is read-only all the way down."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from softbot.studies.memo import Memo, frozen, once
+from softbot.studies.engines.memo import Memo, frozen, once
 
 
 def test_a_memo_computes_each_key_once_and_nothing_is_kept_without_one():
@@ -46,6 +46,6 @@ def test_no_study_is_cached_at_module_level():
 
     for name in ("crawler_studies", "crawler_identify", "bristle_walk", "bristle_inputs", "reproduce.bristle_robot",
                  "reproduce.piezo_crawler", "bristle_studies"):
-        mod = importlib.import_module(f"softbot.studies.{name}")
+        mod = importlib.import_module(f"softbot.studies.papers.{name}")
         cached = [k for k, v in vars(mod).items() if callable(v) and hasattr(v, "cache_clear")]
         assert not cached, f"{name}: {cached}"

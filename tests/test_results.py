@@ -18,7 +18,7 @@ from softbot.models.rayleigh_arch import rayleigh
 from softbot.results import Flag, Result
 from softbot.robotfile.document import load_robot_file, with_values
 from softbot.robotfile.frame_robot import load as load_frame
-from softbot.studies.walking import load as load_walker
+from softbot.studies.kinds.walk_answers import load as load_walker
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

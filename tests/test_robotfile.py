@@ -76,7 +76,7 @@ def test_sweep_over_a_chain_file_follows_the_ramp(capsys):
 
 
 def test_fit_on_a_chain_file_recovers_t0(tmp_path):
-    from softbot.studies.fit import evaluate, fit, parse_target
+    from softbot.studies.engines.fit import evaluate, fit, parse_target
 
     p = tmp_path / "fit.toml"
     p.write_text('kind = "chain"\nblocks = [36, 36]\nvoltage = "2.8 kV"\n[block]\nt0 = "43.13 um"\n')
@@ -95,7 +95,7 @@ def test_fit_on_a_chain_file_recovers_t0(tmp_path):
 
 
 def test_fit_command_on_a_chain_file(tmp_path, capsys):
-    from softbot.studies.fit import evaluate
+    from softbot.studies.engines.fit import evaluate
 
     p = tmp_path / "fit.toml"
     p.write_text('kind = "chain"\nblocks = [36, 36]\nvoltage = "2.8 kV"\n[block]\nt0 = "43.13 um"\n')
@@ -109,7 +109,7 @@ def test_fit_command_on_a_chain_file(tmp_path, capsys):
 
 def test_fit_result_satisfies_the_result_protocol():
     from softbot.results import Result
-    from softbot.studies.fit import FitResult
+    from softbot.studies.engines.fit import FitResult
 
     r = FitResult(names=["a"], paths=["a"], units=["m"], start={"a": 1.0}, fitted={"a": 2.0},
                   stderr={"a": float("inf")}, residuals={"f1": {"target": 1.0, "sigma": 0.1, "model": 1.0,
@@ -171,8 +171,9 @@ def test_bad_chain_file_is_refused_fast_without_jax(tmp_path):
 
 
 def test_chain_outputs_at_one_voltage_match_the_state_module():
+    from softbot.analyses.bending import path_to
     from softbot.robotfile.chain import read_chain
-    from softbot.studies.chain_outputs import chain_state, path_to
+    from softbot.studies.kinds.chain_outputs import chain_state
 
     c = read_chain(with_values(load_robot_file(FINGER), {"voltage": "0.35 kV"}))
     assert np.allclose(path_to(c.voltages), [0.0, 87.5, 175.0, 262.5, 350.0])

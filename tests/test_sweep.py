@@ -14,7 +14,7 @@ import softbot  # noqa: F401
 from softbot import validity
 from softbot.errors import InputError
 from softbot.interfaces.cli import main as cli_main
-from softbot.studies import kinds
+from softbot.studies.kinds import registry as kinds
 from softbot.units import parse_quantity
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"

@@ -6,7 +6,7 @@ import pytest
 from softbot.analyses.bending import sweep_block
 from softbot.components import dea_block as blk
 from softbot.models.designs import N_DESIGNS, design, parse_ids
-from softbot.studies.table import design_params, lookup_table
+from softbot.studies.engines.table import design_params, lookup_table
 
 
 def test_ids_match_the_paper():
@@ -84,8 +84,8 @@ def test_table_through_the_one_sweep_equals_lookup_table():
     """The table is an axis specification of the one sweep (design ID x voltage x load of the
     block model): any subset of IDs through run_sweep gives the full table's rows, bit for bit."""
     from softbot.results import Result
-    from softbot.studies.sweep import run_sweep
-    from softbot.studies.table import BlockTable, Table, block_doc, table_axes
+    from softbot.studies.engines.sweep import run_sweep
+    from softbot.studies.engines.table import BlockTable, Table, block_doc, table_axes
 
     volts = np.arange(0, 2.85e3, 100.0)
     loads = np.array([0, 1, 6, 21]) * 1e-3 * blk.G

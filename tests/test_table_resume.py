@@ -22,7 +22,7 @@ import atexit, signal, sys, time
 # a process started in the background by a non-interactive shell inherits SIGINT ignored (CI may be
 # one): Ctrl-C is what this test sends, so the wrapper takes it the way a terminal's process would
 signal.signal(signal.SIGINT, signal.default_int_handler)
-import softbot.studies.table as tb
+import softbot.studies.engines.table as tb
 real, n = tb.lookup_table, [0, 0]
 def counted(v, w, o=None, ids=None):
     n[0] += 1

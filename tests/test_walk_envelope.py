@@ -19,7 +19,7 @@ from softbot.analyses import frame_envelope as fe
 from softbot.analyses import gait
 from softbot.interfaces.cli import main as cli_main
 from softbot.robotfile.document import load_robot_file
-from softbot.studies.walking import load
+from softbot.studies.kinds.walk_answers import load
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CRAWLER = EXAMPLES / "piezo_crawler.toml"
@@ -156,7 +156,7 @@ def test_a_drive_that_bends_the_legs_past_half_their_depth_is_flagged_where_the_
     same = {f.name: f.reason for f in fe.deflection_flags(crawler.robot.model, u)}
     assert same["deflection_not_small"] == flag.reason
     # and a sweep (which keeps outputs, not flag lists) records it as a yes/no output
-    from softbot.studies.walking import outputs_of
+    from softbot.studies.kinds.walk_answers import outputs_of
 
     assert outputs_of(g_out)["deflection_not_small"] is True and outputs_of(g_in)["deflection_not_small"] is False
 

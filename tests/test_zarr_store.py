@@ -32,7 +32,7 @@ from softbot.errors import InputError  # noqa: E402
 from softbot.interfaces import writers  # noqa: E402
 from softbot.interfaces.zarr_store import MARKS, POINTS, ZarrStore  # noqa: E402
 from softbot.robotfile.document import load_robot_file  # noqa: E402
-from softbot.studies import sweep as sw  # noqa: E402
+from softbot.studies.engines import sweep as sw  # noqa: E402
 from softbot.units import Q_  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -58,11 +58,11 @@ _LAZY = MappingProxyType({
     "sweep_chain": "softbot.analyses.bending",
     "grasp": "softbot.analyses.grasp",
     # studies
-    "parse_axis": "softbot.studies.sweep",
-    "run_sweep": "softbot.studies.sweep",
-    "fit": "softbot.studies.fit",
-    "parse_target": "softbot.studies.fit",
-    "lookup_table": "softbot.studies.table",
+    "parse_axis": "softbot.studies.engines.sweep",
+    "run_sweep": "softbot.studies.engines.sweep",
+    "fit": "softbot.studies.engines.fit",
+    "parse_target": "softbot.studies.engines.fit",
+    "lookup_table": "softbot.studies.engines.table",
     # results
     "Result": "softbot.results",
     "Flag": "softbot.results",

@@ -325,7 +325,7 @@ def _first_clause(text: str) -> str:
 
 @dataclass(frozen=True)
 class Envelope:
-    """A validity family as a value (a robot kind names its own: ``softbot.studies.kinds``):
+    """A validity family as a value (a robot kind names its own: ``softbot.studies.kinds.registry``):
     ``FRAME.check(values, fields)`` is ``check("frame", values, fields)``."""
 
     family: str

@@ -16,6 +16,7 @@ wrinkle, where the energy model no longer holds).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from functools import partial
 from typing import TYPE_CHECKING, Any
@@ -167,6 +168,17 @@ def sweep_block(p: blk.BlockParams, voltages: np.ndarray, load: float) -> BendRe
         r, theta=r.theta[:, 0], field=r.field[:, 0], above_breakdown=r.above_breakdown[:, 0], slack=r.slack[:, 0],
         centroids=None,
     )
+
+
+MAX_STEP_V = 100.0  # continuation step toward a single voltage (the CLI's default ramp step, 0.1 kV)
+
+
+def path_to(voltages: np.ndarray) -> np.ndarray:
+    """The ramp itself, or for a single voltage V a ramp 0 → V in steps of at most MAX_STEP_V."""
+    if voltages.size > 1 or voltages[0] == 0:
+        return voltages
+    n = max(1, math.ceil(float(voltages[0]) / MAX_STEP_V))
+    return np.linspace(0.0, float(voltages[0]), n + 1)
 
 
 def sweep_chain(

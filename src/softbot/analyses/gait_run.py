@@ -94,7 +94,7 @@ def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_
     settings in a process), so that the batches' threads call one executable."""
     leaves, tree = jax.tree_util.tree_flatten(args)
     key = (tree, tuple((np.shape(x), np.result_type(x)) for x in leaves), solver, n_transient, n_measure, n_full)
-    with _COMPILING:  # batches of threads side by side (softbot.studies.sweep) compile it once
+    with _COMPILING:  # batches of threads side by side (softbot.studies.engines.sweep) compile it once
         if key not in _COMPILED:
             _COMPILED[key] = _run_many.lower(*args, solver, n_transient, n_measure, n_full, SAVES).compile()
         return _COMPILED[key]

@@ -21,7 +21,7 @@ def _material_defaults() -> dict[str, float]:
 
 
 # Identified from the stated range of the look-up table, 3°–30° at 0 V, no load (module docstring;
-# ``softbot.studies.identify`` re-derives them and the tests check that it still does).
+# ``softbot.studies.papers.identify`` re-derives them and the tests check that it still does).
 T0_IDENTIFIED = 43.13e-6
 H_C_IDENTIFIED = 14.40e-3
 

@@ -13,7 +13,7 @@ why softbot chooses what it does (see also docs/building_blocks.md):
 
 ``t0 = 43.13 µm``, ``h_c = 14.40 mm``  film thickness before stretching and the DE centroid's offset from
     the rods. Neither is stated. They are *identified*, as an exactly determined fit
-    (``softbot.studies.identify``), from the one stated fact that constrains them: the 84-design look-up
+    (``softbot.studies.papers.identify``), from the one stated fact that constrains them: the 84-design look-up
     table spans "approximately from 3° to 30°" at 0 V and no load (Section 4). At 0 V the film acts only
     through its force w0·t0·σ1/λ1 times the lever h_c, so the stiffest design (ID 64: D = 0.763 mm,
     L = 10 mm, λ1 = 1.5) near 3° fixes mainly the film force (t0, given w0), and the most compliant one

@@ -1,8 +1,8 @@
 """A study's chunks computed on a Dask cluster (``softbot sweep|design|table ... --workers N |
 --scheduler ADDR``).
 
-``DaskExecutor`` is an executor of ``softbot.studies.sweep.run_sweep`` (``map``) and of the look-up
-table's chunks of designs (``map_chunks``, ``softbot.studies.table.chunked_table``): one task per
+``DaskExecutor`` is an executor of ``softbot.studies.engines.sweep.run_sweep`` (``map``) and of the look-up
+table's chunks of designs (``map_chunks``, ``softbot.studies.engines.table.chunked_table``): one task per
 chunk (the same chunks as ``--chunk``, so the batches and the values equal the in-process run's bit
 for bit), each result handed back as it completes, so the study keeps every finished chunk in its
 store at once.
@@ -30,7 +30,7 @@ RETRIES = 3  # a chunk's task is run again this often when its worker dies or it
 
 @dataclass
 class DaskExecutor:
-    """An executor on a ``distributed.Client`` (``softbot.studies.sweep.Executor``): one task per
+    """An executor on a ``distributed.Client`` (``softbot.studies.engines.sweep.Executor``): one task per
     chunk, results as they come, for ``run_sweep`` (``map``) and any other study's chunks
     (``map_chunks``: the look-up table's designs)."""
 

@@ -39,7 +39,7 @@ def plot_walk_speed(path: str, walking: dict[str, Any], eq17: dict[str, Any], me
 def plot_layout_and_payload(path: str, pads: dict[str, Any], payload: dict[str, Any],
                             measured: tuple[float, float]) -> None:
     """Left: the on-pads fundamental, the walking peak and its speed against the pads' position x_P - x_D
-    (softbot.studies.bristle_walk.pad_position_study); right: the same against the payload
+    (softbot.studies.papers.bristle_walk.pad_position_study); right: the same against the payload
     (payload_study). Open markers: runs with a validity flag other than deflection_not_small."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for ax, d, x, xl in ((axes[0], pads, 1e3 * pads["pad_offset_m"], "pad centre x_P - x_D (mm, > 0 inboard)"),
@@ -67,7 +67,7 @@ def plot_layout_and_payload(path: str, pads: dict[str, Any], payload: dict[str, 
 
 
 def plot_sensitivity(path: str, rows: list[dict[str, Any]], measured: tuple[float, float]) -> None:
-    """Peak speed and peak frequency of each variant of softbot.studies.bristle_inputs.sensitivity."""
+    """Peak speed and peak frequency of each variant of softbot.studies.papers.bristle_inputs.sensitivity."""
     labels = [f"{r['input']}: {r['value']}" for r in rows]
     y = range(len(rows))
     fig, axes = plt.subplots(1, 2, figsize=(10, 0.32 * len(rows) + 1.5), sharey=True)

@@ -69,7 +69,7 @@ def plot_speed_frequency(path: str, curves: list[tuple[str, list[Any]]], title: 
 
 def plot_crawler_sensitivity(path: str, rows: list[dict[str, Any]], stated: tuple[float, float, float]) -> None:
     """Peak speed, speed at the stated frequency and the speed peak's frequency of each variant of
-    softbot.studies.crawler_inputs.sensitivity; ``stated`` = (speed mm/s, frequency Hz, threshold V)."""
+    softbot.studies.papers.crawler_inputs.sensitivity; ``stated`` = (speed mm/s, frequency Hz, threshold V)."""
     labels = [f"{r['input']}: {r['value']}" for r in rows]
     y = list(range(len(rows)))
     fig, axes = plt.subplots(1, 3, figsize=(12, 0.34 * len(rows) + 1.6), sharey=True)

@@ -195,7 +195,7 @@ class SweepStore(KeptRun):
         """Flat indices of the points a finished chunk holds."""
         return {int(p) for c in self.chunks() for p in c.points}
 
-    # --- the sweep's side (softbot.studies.sweep.PointStore) ---
+    # --- the sweep's side (softbot.studies.engines.sweep.PointStore) ---
 
     def done(self) -> dict[int, tuple[dict[str, Any] | None, str]]:
         """Every kept point as the sweep recorded it: (outputs, "") or (None, why it failed)."""

@@ -20,8 +20,8 @@ from softbot.interfaces.files import atomic_savefig, atomic_write, atomic_write_
 from softbot.units import G
 
 if TYPE_CHECKING:
-    from softbot.studies.sweep import SweepResult
-    from softbot.studies.table import Table
+    from softbot.studies.engines.sweep import SweepResult
+    from softbot.studies.engines.table import Table
 
 
 def label(name: str, unit: str) -> str:

@@ -1,5 +1,5 @@
 """``softbot sweep ... --out F.zarr``: the output is a chunked Zarr store, and the store is itself the
-sweep's resumable store (``softbot.studies.sweep.PointStore``).
+sweep's resumable store (``softbot.studies.engines.sweep.PointStore``).
 
 Layout. A sweep's grid may be N-D, and ``run_sweep`` hands its points out in chunks of ``--chunk``
 consecutive *flat* indices, which are not rectangular regions of the grid. So while the sweep runs its
@@ -231,7 +231,7 @@ class ZarrStore(KeptRun):
                      np.array([str(r) for r in region["reason"].values[j]], dtype=object),
                      frozenset(self._bools))
 
-    # --- the sweep's side (softbot.studies.sweep.PointStore) ---
+    # --- the sweep's side (softbot.studies.engines.sweep.PointStore) ---
 
     def finished(self) -> set[int]:
         """Flat indices of the points a marked chunk holds."""

@@ -19,7 +19,7 @@ Unstated in the paper, inferred (see docs/building_blocks.md):
 
 With the identified block defaults (t0, h_c) this set-up holds the 8 g object with a margin of +13.9 %
 (89.3 mN per finger against 78.5 mN); one assumption at a time it holds for μ ≥ 0.439, base gaps of
-51.9–57.0 mm (auto: 56.45 mm) and β ≥ 40.9°. ``softbot.studies.gripper_check`` computes these.
+51.9–57.0 mm (auto: 56.45 mm) and β ≥ 40.9°. ``softbot.studies.papers.gripper_check`` computes these.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ A robot file names its ``kind`` at the top (``kind = "frame"``: frames, walking 
 the document before it is validated, by name (``with_values``), so every numeric field of every robot
 file can be overridden or swept without the kind knowing about it. ``kind_name`` decides once, from
 the document, which kind of robot it describes (a frame with a ``[walk]`` table walks); what a kind
-reads and computes is its ``Kind`` in ``softbot.studies.kinds``, the one registry.
+reads and computes is its ``Kind`` in ``softbot.studies.kinds.registry``, the one registry.
 """
 
 from __future__ import annotations

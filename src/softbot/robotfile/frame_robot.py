@@ -15,7 +15,7 @@ Besides the frame itself a robot file has::
     freq = "5:30:0.1 Hz"         # default sweep of `softbot response`
     n_modes = 20                 # modes in the harmonic solver's Ritz basis
 
-What a sweep records for a frame robot is ``softbot.studies.frame_outputs``; its response is
+What a sweep records for a frame robot is ``softbot.studies.engines.frame_outputs``; its response is
 ``softbot.analyses.frame_response``.
 """
 

@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         return run_creep(args, inputs)
     import numpy as np
 
-    from softbot.studies.block import block
+    from softbot.studies.kinds.block import block
 
     answer = block(inputs)
     r, values = answer.bend, inputs.values

@@ -43,7 +43,7 @@ def run_creep(args: argparse.Namespace, inputs: Any) -> int:
     history = _read_history(args)
     import numpy as np
 
-    from softbot.studies.block import creeping_block
+    from softbot.studies.kinds.block import creeping_block
 
     answer = creeping_block(inputs, args.film, history, initial=args.film_state)
     r = answer.creep
@@ -68,7 +68,7 @@ def run_chain_creep(args: argparse.Namespace, c: Any) -> int:
     history = _read_history(args)
     import numpy as np
 
-    from softbot.studies.chain import creeping_chain
+    from softbot.studies.kinds.chain import creeping_chain
 
     answer = creeping_chain(c, args.film, history, initial=args.film_state)
     r = answer.creep

@@ -17,7 +17,7 @@ from softbot.interfaces.cli.common import (
 
 
 def _description() -> str:
-    from softbot.studies.calibrate import FITTABLE
+    from softbot.studies.engines.calibrate import FITTABLE
 
     return (
         "CSV header: 'D [mm],L [mm],lambda1,voltage [kV],load [g],theta [deg]' (any pint unit in "
@@ -46,8 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    from softbot.studies.calibrate import FITTABLE, calibrate, check_request
-    from softbot.studies.measurements import read_measurements
+    from softbot.studies.engines.calibrate import FITTABLE, calibrate, check_request
+    from softbot.studies.materials.measurements import read_measurements
 
     check_png_path(args.plot)
     names = [n.strip() for n in args.fit.split(",")]
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         from pathlib import Path
 
         from softbot.interfaces.sweep_store import SweepStore, resuming
-        from softbot.studies.calibrate import kept_swarm
+        from softbot.studies.engines.calibrate import kept_swarm
 
         spec = {"command": "calibrate", "data": Path(args.data).read_text(), "fit": names, "parameters": fixed,
                 "seed": args.seed, "particles": args.particles, "iterations": args.iterations}
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
                       pso_iters=args.iterations, store=store)
     except KeyboardInterrupt:
         from softbot.interfaces.sweep_store import interrupted
-        from softbot.studies.calibrate import kept_swarm
+        from softbot.studies.engines.calibrate import kept_swarm
 
         s = kept_swarm(store)
         return interrupted("calibrate", s.iteration if s is not None else 0, "iterations", store)

@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np  # the compute layers, once the input read without them is accepted
 
     from softbot.components.dea_block import G
-    from softbot.studies.chain import chain
+    from softbot.studies.kinds.chain import chain
 
     a = chain(c)
     r = a.bend

@@ -104,8 +104,8 @@ def _positive(value: int, field: str, low: int = 1, high: int | None = None) -> 
 
 def run_chain(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
+    from softbot.analyses.design.design_inputs import parse_id_set, parse_phi_choices, parse_targets
     from softbot.robotfile.chain import voltage_ramp
-    from softbot.studies.design_inputs import parse_id_set, parse_phi_choices, parse_targets
     from softbot.units import parse_quantity
 
     targets = parse_targets(args.target)
@@ -122,7 +122,7 @@ def run_chain(args: argparse.Namespace) -> int:
     dir_scale = parse_quantity(args.dir_scale, "length", "--dir-scale")
     if dir_scale < 0:
         raise InputError("--dir-scale", f"must be >= 0, got {args.dir_scale!r}")
-    from softbot.studies.design_chain import design_chain  # JAX: once the input is accepted
+    from softbot.analyses.design.design_chain import design_chain  # JAX: once the input is accepted
 
     r = design_chain(targets, m, ids, phis, grid, top_k=top, custom=args.custom, dir_scale=dir_scale,
                      max_chains=args.max_chains, beam=args.beam, prove=args.prove, max_nodes=args.max_nodes)
@@ -172,8 +172,8 @@ def run_gripper(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
     import numpy as np
 
+    from softbot.analyses.design.design_inputs import parse_id_set
     from softbot.robotfile.chain import voltage_ramp
-    from softbot.studies.design_inputs import parse_id_set
     from softbot.units import parse_quantity, parse_range
 
     mass = parse_quantity(args.object_mass, "mass", "--object-mass")
@@ -208,7 +208,7 @@ def run_gripper(args: argparse.Namespace) -> int:
     volts = voltage_ramp(args.voltage)
     if args.verify is not None:
         _positive(args.verify, "--verify")
-    from softbot.studies.design_gripper import design_gripper
+    from softbot.analyses.design.design_gripper import design_gripper
 
     r = design_gripper(mass, width, mu, safety, ids, m, fingers, [float(b) for b in betas], gaps, volts,
                        top_k=top, verify=args.verify)

@@ -62,11 +62,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--out", f"{args.out!r}: the landscape is N-D; use FILE.nc or FILE.zarr")
     check_out(args.out, args.resume, args.chunk, 2)
     doc = with_values(load_robot_file(args.robot), common.parse_sets(args.set))
-    from softbot.studies.kinds import check_kind
+    from softbot.studies.kinds.registry import check_kind
     check_kind(doc)
     common.select_device(args.device)
     from softbot.interfaces.dask_sweep import check_cluster_options, cluster
-    from softbot.studies import design_robot as dr
+    from softbot.studies.engines import design_robot as dr
 
     check_cluster_options(args.workers, args.scheduler)
 
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     choices = [dr.parse_choice(doc, item) for text in args.choose for item in dr.split_items(text)]
     peak = None
     if args.peak_over:
-        from softbot.studies.sweep import parse_axis
+        from softbot.studies.engines.sweep import parse_axis
 
         try:
             peak = parse_axis(doc, args.peak_over)

@@ -1,8 +1,8 @@
 """``softbot fit ROBOT.toml --free L_BD,L_AB --target "f1=22.79 Hz" --target "drive_force=0.25 N"``:
 named parameters of a robot file (a frame, or a chain: ``chain.<name>`` targets) fitted to stated facts
-(softbot.studies.fit).
+(softbot.studies.engines.fit).
 
-Outputs that can be targets: any output of the robot's kind (softbot.studies.kinds; the names sweep and
+Outputs that can be targets: any output of the robot's kind (softbot.studies.kinds.registry; the names sweep and
 design use), each read in SI whatever its own unit: a frame's f1_hz, f2_hz, ... (modes), drive_force_n,
 drive_stiffness, modal_mass (static), f_rayleigh_hz, f_rayleigh_normal_hz, f_rayleigh_printed_hz
 ([rayleigh] model), peak_freq_vertex_hz, peak_speed_vertex_m_s (response); a walking robot's speed_mm_s,
@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from softbot.studies.fit import Memo, fit, parse_target
+    from softbot.studies.engines.fit import Memo, fit, parse_target
 
     names = [n.strip() for n in args.free.split(",")]
     if any(not n for n in names):

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     inputs = read_inputs(args)
     import numpy as np  # the compute layers, once the input is accepted
 
-    from softbot.studies.gripper import grasp
+    from softbot.studies.kinds.gripper import grasp
 
     a = grasp(inputs)
     g, r = a.gripper, a.grasp

@@ -44,7 +44,7 @@ def _unit_options(p: argparse.ArgumentParser) -> None:
 
 
 def _read(args: argparse.Namespace) -> list[Any]:
-    from softbot.studies.material_data import read_curve
+    from softbot.studies.materials.material_data import read_curve
 
     return [read_curve(f, args.stress_unit, args.time_unit) for f in args.files]
 
@@ -63,7 +63,7 @@ def run_fit(args: argparse.Namespace) -> int:
 
     models = list(SEARCH) if args.model.strip().lower() == "search" else [parse_model(args.model).name]
     curves = _read(args)
-    from softbot.studies import material_fit as mf
+    from softbot.studies.materials import material_fit as mf
 
     ranked = []
     for m in models:
@@ -120,7 +120,7 @@ def _print_fit(r: Any) -> None:
 
 def run_predict(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
-    from softbot.studies import material_fit as mf
+    from softbot.studies.materials import material_fit as mf
 
     law = mf.load_params(args.params)
     curves = _read(args)

@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     robot = load_frame_robot(args.robot, args.set)
     if args.method == "rayleigh" and args.plot:
         raise InputError("--plot", "mode-shape plots need --method fem")
-    from softbot.studies import frame_dynamics
+    from softbot.studies.kinds import frame_dynamics
 
     if args.method == "rayleigh":
         r = frame_dynamics.rayleigh(robot)

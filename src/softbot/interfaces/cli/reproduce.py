@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from softbot.interfaces.cli.common import add_output_options, print_json, print_table
-from softbot.studies.reproduce import REPRODUCTIONS, reproduce  # the names only; each study loads on use
+from softbot.studies.papers.reproduce import REPRODUCTIONS, reproduce  # the names only; each study loads on use
 
 
 def register(sub: argparse._SubParsersAction) -> None:

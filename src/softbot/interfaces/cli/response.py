@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--out", f"{args.csv!r} must end in .csv")
     robot = load_frame_robot(args.robot, args.set)
     freq = None if args.freq is None else frequency_range(args.freq)
-    from softbot.studies.frame_dynamics import response
+    from softbot.studies.kinds.frame_dynamics import response
 
     answer = response(robot, freq, waveform=args.drive, method=args.method)
     loc, contrib = answer.locomotion, answer.modes

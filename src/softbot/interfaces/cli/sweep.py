@@ -126,11 +126,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--over", "give at least one axis, e.g. --over leg_length=40:70:10mm")
     check_out(args.out, args.resume, args.chunk, len(args.over))
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
-    from softbot.studies.kinds import check_kind
+    from softbot.studies.kinds.registry import check_kind
     check_kind(doc)  # an unknown kind is refused before any work
     select_device(args.device)
     from softbot.interfaces.dask_sweep import check_cluster_options, cluster
-    from softbot.studies import sweep as sw
+    from softbot.studies.engines import sweep as sw
 
     check_cluster_options(args.workers, args.scheduler)  # before a store is made: a refusal leaves nothing
 
@@ -192,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
 
 def check_kind_output(doc: dict[str, Any], name: str) -> str:
     """The robot kind's own name for output ``name`` (an alias such as ``f1`` or ``chain.tip_x``)."""
-    from softbot.studies.kinds import kind_of
+    from softbot.studies.kinds.registry import kind_of
 
     return kind_of(doc).output(name).canonical(name)
 

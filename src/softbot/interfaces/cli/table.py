@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     from softbot.components.dea_block import G
     from softbot.robotfile.block_inputs import check_values
-    from softbot.studies.table import look_up_table
+    from softbot.studies.engines.table import look_up_table
 
     for i in (1, 84):  # validate overrides against both ends of the grid
         D, L, lam = design(i)

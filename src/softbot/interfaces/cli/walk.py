@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     _check(args)
     sets = parse_sets(args.set)
     from softbot.robotfile.walker import WalkRequest
-    from softbot.studies.walking import walk_file
+    from softbot.studies.kinds.walk_answers import walk_file
 
     w = walk_file(args.robot, sets, WalkRequest(
         freq=args.freq, voltage=args.voltage, amplitude=args.amplitude, cycles=args.cycles, steps_per_cycle=args.steps,

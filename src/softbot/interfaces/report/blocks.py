@@ -1,5 +1,5 @@
 """Report section: the modular DEA building blocks (Atia et al. 2024); the numbers come from
-``softbot.studies.block_checks.report_numbers``."""
+``softbot.studies.papers.block_checks.report_numbers``."""
 
 from __future__ import annotations
 
@@ -23,9 +23,9 @@ from softbot.models.designs import (  # noqa: E402
     TABLE1_IDS,
     design,
 )
-from softbot.studies.block_checks import REPORT_VOLTAGES as VOLTAGES  # noqa: E402
-from softbot.studies.block_checks import TABLE2_LOADS as LOADS  # noqa: E402
-from softbot.studies.block_checks import report_numbers  # noqa: E402
+from softbot.studies.papers.block_checks import REPORT_VOLTAGES as VOLTAGES  # noqa: E402
+from softbot.studies.papers.block_checks import TABLE2_LOADS as LOADS  # noqa: E402
+from softbot.studies.papers.block_checks import report_numbers  # noqa: E402
 
 
 def run(out: Path) -> Section:
@@ -111,7 +111,7 @@ def run(out: Path) -> Section:
     sec.images.append(("blocks_configurations.png", "The paper's configurations: shapes and accumulated angle."))
     sec.tables.append((["configuration", "load g", "total deg @ 0 kV", "total deg @ 2.8 kV", "all stable"], rows))
 
-    # 4. two-finger grasp of an 8 g object, fingers of two ID-36 blocks (studies/gripper_check.py)
+    # 4. two-finger grasp of an 8 g object, fingers of two ID-36 blocks (studies/papers/gripper_check.py)
     gv, gripper = nums.grasp, nums.gripper
     res = gv.result
     plot_grasp(str(out / "blocks_grasp.png"), gripper, res)

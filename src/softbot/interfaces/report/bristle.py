@@ -1,7 +1,7 @@
 """Demo section: the resonant DEA bristle robot (Calabrese et al. 2019) — modes, Rayleigh, response,
 speed, sweeps, friction pads, the robot walking on its pads (the walking engine beside Eq. 17's
 v = δx f), and the paper's numbers beside softbot's; the numbers come from
-``softbot.studies.bristle_studies.report_numbers``."""
+``softbot.studies.papers.bristle_studies.report_numbers``."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ from softbot.interfaces import writers
 from softbot.interfaces.plots_bristle_walk import plot_layout_and_payload, plot_sensitivity, plot_walk_speed
 from softbot.interfaces.plots_frame import plot_modes, plot_response
 from softbot.interfaces.report.section import Section
-from softbot.studies import bristle_walk as bw
-from softbot.studies.bristle_studies import report_numbers
-from softbot.studies.reproduce.bristle_robot import PAPER_K_D, paper_modal_mass_per_half
+from softbot.studies.papers import bristle_walk as bw
+from softbot.studies.papers.bristle_studies import report_numbers
+from softbot.studies.papers.reproduce.bristle_robot import PAPER_K_D, paper_modal_mass_per_half
 
 
 def run(out_dir: str | Path) -> Section:
@@ -138,7 +138,7 @@ def run(out_dir: str | Path) -> Section:
 
 
 def _walking(out: Path, c: dict[str, Any], w: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """The walking engine's speed curves (softbot.studies.bristle_walk) beside Eq. 17's δx f."""
+    """The walking engine's speed curves (softbot.studies.papers.bristle_walk) beside Eq. 17's δx f."""
     curves = {
         "walk: steel (repr.), on/off 0.25 N": w["onoff"],
         "walk: steel (repr.), sine 0.125 N (1 + sin)": w["sine"],
@@ -167,8 +167,8 @@ def _walking(out: Path, c: dict[str, Any], w: dict[str, Any]) -> tuple[list[str]
     on = w["onoff"]
     paragraphs = [
         html.escape(
-            "Layout (softbot.studies.bristle_layout): L_BD and the angle of B-D are identified together from two "
-            "stated conditions, rollers at D give 22.79 Hz and the robot on its pads has the same fundamental (the "
+            "Layout (softbot.studies.papers.bristle_layout): L_BD and the angle of B-D are identified together from "
+            "two stated conditions, rollers at D give 22.79 Hz and the robot on its pads has the same fundamental (the "
             f"paper's scheme: D horizontal, the appendices turning about D). Result: L_BD = {1e3 * lay.L_BD:.2f} mm, "
             f"B-D at {lay.phi_deg:.2f} deg, the pads' centre {1e3 * abs(lay.pad_offset):.2f} mm from under D; rollers "
             f"at D {lay.f_rollers:.3f} Hz, on the pads {lay.f_pads:.3f} Hz. The earlier reading (pads 24.7 mm "

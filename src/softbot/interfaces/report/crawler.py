@@ -1,5 +1,5 @@
 """Report section: the piezoelectric spike crawler (Wang et al. 2021) on the walking engine; the
-numbers come from ``softbot.studies.crawler_studies.report_numbers``."""
+numbers come from ``softbot.studies.papers.crawler_studies.report_numbers``."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 
 from softbot.analyses import gait
 from softbot.interfaces.report.section import Section
-from softbot.studies import crawler_studies as cs
-from softbot.studies.memo import Memo
-from softbot.studies.reproduce import piezo_crawler as rep
+from softbot.studies.engines.memo import Memo
+from softbot.studies.papers import crawler_studies as cs
+from softbot.studies.papers.reproduce import piezo_crawler as rep
 
 
 def run(out_dir: Path) -> Section:
@@ -102,12 +102,12 @@ def run(out_dir: Path) -> Section:
     sec.paragraphs.extend(html.escape(f"{r.quantity}: {r.note}") for r in rows if r.note)
 
     from softbot.interfaces.plots_walk import plot_crawler_sensitivity
-    from softbot.studies import crawler_inputs
+    from softbot.studies.papers import crawler_inputs
 
     sens = crawler_inputs.sensitivity(memo=memo)
     plot_crawler_sensitivity(str(out / "crawler_sensitivity.png"), sens, (rep.PAPER_SPEED, 240.0, 40.0))
     sec.images.append(("crawler_sensitivity.png", "What the headline numbers depend on: each inferred input "
-                                                  "moved on its own (softbot.studies.crawler_inputs)"))
+                                                  "moved on its own (softbot.studies.papers.crawler_inputs)"))
     sec.tables.append((
         ["input", "value", "speed peak [Hz]", "peak speed [mm/s]", "at 240 Hz [mm/s]", "threshold [V]",
          "flags at the peak", "flags at 240 Hz"],

@@ -100,7 +100,7 @@ def _block_overrides(fields: Fields) -> dict[str, float]:
 def block(fields: Fields) -> dict[str, Any]:
     """``softbot block --D .. --L .. --lambda1 .. --voltage .. --load .. [--set ..] --json`` (the command's entry)."""
     from softbot.robotfile.chain import read_block
-    from softbot.studies.block import block as block_answer
+    from softbot.studies.kinds.block import block as block_answer
 
     given: dict[str, str] = {}
     for name in ("D", "L", "lambda1"):
@@ -155,7 +155,7 @@ def chain(fields: Fields) -> dict[str, Any]:
     """``softbot chain [ROBOT.toml] --ids .. --phi .. --voltage .. --load .. [--force ..] --json``."""
 
     from softbot.robotfile.chain import build_chain, read_chain
-    from softbot.studies.chain import chain as chain_answer
+    from softbot.studies.kinds.chain import chain as chain_answer
 
     doc = chain_document(fields)
     ids = _text(fields, "ids")
@@ -172,7 +172,7 @@ def grasp(fields: Fields) -> dict[str, Any]:
     """``softbot grasp --ids .. --fingers .. --object-mass .. --object-width .. --friction .. --base-angle ..
     --base-gap .. --voltage .. --json`` (no robot file: the paper's demonstration where a field is empty)."""
     from softbot.robotfile.chain import read_gripper
-    from softbot.studies.gripper import grasp as grasp_answer
+    from softbot.studies.kinds.gripper import grasp as grasp_answer
 
     names = ("ids", "object_mass", "object_width", "friction", "base_angle", "base_gap", "voltage")
     given: dict[str, Any] = {n: _text(fields, n) for n in names}
@@ -206,7 +206,7 @@ def modes(path: Path, fields: Fields) -> dict[str, Any]:
     """``softbot modes ROBOT.toml --n .. [--set ..] --json`` (the FEM modes: the command's entry)."""
     import numpy as np
 
-    from softbot.studies.frame_dynamics import modes as modes_of
+    from softbot.studies.kinds.frame_dynamics import modes as modes_of
 
     n = _int(fields, "n", "--n", 5)
     assert n is not None
@@ -222,7 +222,7 @@ def modes(path: Path, fields: Fields) -> dict[str, Any]:
 def response(path: Path, fields: Fields) -> dict[str, Any]:
     """``softbot response ROBOT.toml [--freq ..] [--drive ..] [--set ..] --json`` (the command's entry)."""
     from softbot.robotfile.frame_robot import frequency_range
-    from softbot.studies.frame_dynamics import response as response_of
+    from softbot.studies.kinds.frame_dynamics import response as response_of
 
     drive = _text(fields, "drive")
     if drive not in (None, "sine", "square"):
@@ -245,7 +245,7 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
     from softbot.analyses import gait
     from softbot.robotfile.document import kind_name, load_robot_file, with_values
     from softbot.robotfile.walker import read_drive
-    from softbot.studies.walking import load
+    from softbot.studies.kinds.walk_answers import load
 
     tell = progress or (lambda f, t: None)
     cycles = _int(fields, "cycles", "--cycles", None)
@@ -351,8 +351,8 @@ def design_chain(fields: Fields, progress: Callable[[float, str], None] | None =
     --dir-scale .. --top .. --json`` (the search's limits at the command's defaults: --max-chains 2000000,
     --beam 2000, --max-nodes 200000, no --prove). One search: it tells it started and when it ended, and a
     cancel is answered when the search is done (it is not cut)."""
+    from softbot.analyses.design.design_inputs import parse_id_set, parse_phi_choices, parse_targets
     from softbot.robotfile.chain import voltage_ramp
-    from softbot.studies.design_inputs import parse_id_set, parse_phi_choices, parse_targets
     from softbot.units import parse_quantity
 
     tell = progress or (lambda f, t: None)
@@ -372,7 +372,7 @@ def design_chain(fields: Fields, progress: Callable[[float, str], None] | None =
     if dir_scale < 0:
         raise InputError("--dir-scale", f"must be >= 0, got {dir_text!r}")
     custom = str(fields.get("custom", "")).strip().lower() in ("1", "true", "yes", "on")
-    from softbot.studies.design_chain import design_chain as search
+    from softbot.analyses.design.design_chain import design_chain as search
 
     tell(0.05, f"searching chains of {m} block(s) for {len(targets)} target(s)")
     r = search(targets, m, ids, phis, grid, top_k=top, custom=custom, dir_scale=dir_scale, max_chains=2_000_000,
@@ -403,7 +403,7 @@ def speed_map(path: Path, fields: Fields, progress: Callable[[float, str], None]
 
     from softbot import validity
     from softbot.robotfile.document import kind_name, load_robot_file, with_values
-    from softbot.studies.walking import batched_outputs, load
+    from softbot.studies.kinds.walk_answers import batched_outputs, load
     from softbot.units import parse_range
 
     tell = progress or (lambda f, t: None)
