@@ -148,7 +148,7 @@ def test_peak_over_drives_each_design_at_its_own_speed_peak(cli, capsys, monkeyp
     over 3 measured cycles is chaotic, so the same point walked alone (another batch shape, hence other
     round-off) takes another trajectory. Under unoptimised XLA code one design's speed moved 18.1 -> 9.9
     mm/s that way; the walks alone are asserted as physics only (forward, the same order of magnitude)."""
-    from softbot.studies import walking as sw_walk
+    from softbot.studies.kinds import walk_answers as sw_walk
 
     curves: list[list[float]] = []
     real = sw_walk.batched_points
