@@ -14,7 +14,7 @@ import softbot  # noqa: F401
 from softbot import validity
 from softbot.errors import InputError
 from softbot.interfaces.cli import main as cli_main
-from softbot.studies import kinds
+from softbot.studies.kinds import registry as kinds
 from softbot.units import parse_quantity
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "piezo_crawler.toml"
@@ -148,7 +148,7 @@ def test_peak_over_drives_each_design_at_its_own_speed_peak(cli, capsys, monkeyp
     over 3 measured cycles is chaotic, so the same point walked alone (another batch shape, hence other
     round-off) takes another trajectory. Under unoptimised XLA code one design's speed moved 18.1 -> 9.9
     mm/s that way; the walks alone are asserted as physics only (forward, the same order of magnitude)."""
-    from softbot.studies import walking as sw_walk
+    from softbot.studies.kinds import walk_answers as sw_walk
 
     curves: list[list[float]] = []
     real = sw_walk.batched_points
