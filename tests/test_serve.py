@@ -287,6 +287,33 @@ def test_design_chain_job_is_the_cli_answer(client, capsys):
     assert bad["error"]["error"] == cli_error(capsys, [*argv[:4], "--blocks", "9"])
 
 
+# the smallest gripper design that still screens, verifies and reports: one finger (36,36), one forward solve
+GRIPPER_ARGV = ["design", "gripper", "--from", "36", "--voltage", "0:2.8:0.2kV", "--top", "1", "--verify", "1"]
+GRIPPER_FIELDS = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1", "object_mass": "",
+                  "friction": " "}  # empty fields: the command's defaults (8 g, mu = 0.5)
+
+
+def test_design_gripper_job_is_the_cli_answer(client, capsys):
+    """softbot design gripper as a job: the answer is the command's --json for the same input (the search's
+    wall time apart); the design it reports holds the object with the asked margin, against the required force
+    W / (N_f mu) of the closed form; a bad field is the command's one line, naming the field."""
+    job = _finish(client, client.post("/api/jobs/design-gripper", json=GRIPPER_FIELDS).json(), limit=600)
+    assert job["state"] == "done", job
+    a = job["result"]["answer"]
+    cli = cli_json(capsys, GRIPPER_ARGV)
+    for d in (a, cli):
+        d.pop("seconds", None)
+    assert a == cli
+    (d,) = a["designs"]
+    assert d["ids"] == [36, 36] and d["fingers"] == 2 and a["screened"] == 1 and a["verified"] == 1
+    assert d["required_force_N"] == pytest.approx(8e-3 * 9.80665 / (2 * 0.5), rel=1e-12)
+    assert d["grasp_force_N"] >= 1.1 * d["required_force_N"] and d["margin"] >= 0.1
+    assert d["touch_voltage_kV"] is not None and d["touch_voltage_kV"] <= d["voltage_kV"]
+    bad = _finish(client, client.post("/api/jobs/design-gripper", json={**GRIPPER_FIELDS, "safety": "0.9"}).json())
+    assert bad["state"] == "failed" and bad["error"]["field"] == "--safety"
+    assert bad["error"]["error"] == cli_error(capsys, [*GRIPPER_ARGV, "--safety", "0.9"])
+
+
 def test_walk_bad_input_is_the_cli_line(client, capsys):
     job = _finish(client, client.post("/api/jobs/walk", json={"robot": "bristle_robot", "cycles": "1"}).json())
     assert job["state"] == "failed"
@@ -298,7 +325,7 @@ def test_pages_and_plotly_are_served_locally(client):
     assert plotly_js().is_file()
     r = client.get("/vendor/plotly.min.js")
     assert r.status_code == 200 and len(r.content) > 1_000_000
-    for page in ("chain", "frame", "walk", "grasp", "sweep", "design"):
+    for page in ("chain", "frame", "walk", "grasp", "sweep", "design", "design-gripper"):
         r = client.get(f"/{page}")
         assert r.status_code == 200
         # nothing from outside the machine: every script and style sheet is the server's own

@@ -264,6 +264,40 @@ def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys
     shot(page, "design-bad-field")
 
 
+def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, server, capsys):
+    """The gripper design page: a bad field is refused with the command's line beside it (before any search);
+    then the smallest design (one finger, one forward solve) runs as a job with its progress, and the table
+    shows the job's answer as the API gives it (itself the CLI's --json: test_serve)."""
+    page.goto(f"{server}/design-gripper")
+    small = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1"}
+    for name, value in {**small, "safety": "0.9"}.items():
+        page.locator(f"#{name}").fill(value)
+    page.locator("#go").click()
+    assert settled(page, state=("done", "failed", "error")) == "failed"
+    capsys.readouterr()
+    assert main(["design", "gripper", "--safety", "0.9"]) == 2
+    line = capsys.readouterr().err.strip()
+    slot = page.locator(".field-error[data-fields~='--safety']")
+    assert slot.is_visible() and slot.inner_text() == line
+    assert page.locator("input.bad").input_value() == "0.9"
+    page.locator("#safety").fill("1.1")
+    page.locator("#go").click()
+    assert settled(page, state=("done", "failed", "error")) == "done"
+    assert page.locator(".field-error:visible").count() == 0
+    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastJob')}").json()
+    assert job["state"] == "done" and job["progress"] == 1
+    (d,) = job["result"]["answer"]["designs"]
+    row = page.locator("#designs tbody tr")
+    assert row.count() == 1 and row.locator("td.ids").inner_text() == "36,36"
+    assert row.locator("td.force").inner_text() == shown(d["grasp_force_N"])
+    assert row.locator("td.margin").inner_text() == shown(100 * d["margin"])
+    for f in d["flags"]:  # each of the design's flags beside its force
+        assert row.locator(f"td.flags [data-flag='{f['name']}']").count() == 1
+    print(f"gripper design shown: {d['ids']} x{d['fingers']} at {d['voltage_kV']} kV, "
+          f"{d['grasp_force_N']:.4g} N against {d['required_force_N']:.4g} N required")
+    shot(page, "design-gripper")
+
+
 def test_grasp_page(page, server, capsys):
     page.goto(f"{server}/grasp")
     page.locator("#voltage").fill("0:2.8:0.4kV")

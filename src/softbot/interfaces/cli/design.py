@@ -9,6 +9,7 @@ from typing import Any
 from softbot.errors import InputError
 from softbot.interfaces.cli import design_robot
 from softbot.interfaces.cli.common import add_output_options, check_png_path, print_result
+from softbot.interfaces.design_readers import GRIPPER_DEFAULTS
 
 TARGET_HELP = ('tip target "X,Y,Z UNIT [@ VOLTAGE] [load LOAD] [dir DX,DY,DZ]" in the base frame (chain along +Z, '
                'phi=0 bends toward +X), e.g. "12,0,38mm @ 2kV load 3g"; without @ the voltage is free (searched over '
@@ -58,23 +59,24 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="branch and bound stops when more prefixes than this survive a level (default 200000)")
     add_output_options(c)
     c.set_defaults(func=run_chain)
+    D = GRIPPER_DEFAULTS  # the reader's: an explorer field left empty takes the same
     g = dsub.add_parser(
         "gripper", help="finger designs, finger count, base placement and voltage that hold an object with margin",
         description="A batched screen of every finger of --blocks blocks from --from at every base angle, then "
         "forward grasp solves of the best; only candidates whose forward solve holds the object with the "
         "asked safety factor are reported.")
-    g.add_argument("--object-mass", default="8g", help="object mass (default 8g)")
-    g.add_argument("--object-width", default="20mm", help="object width between the faces (default 20mm)")
-    g.add_argument("--friction", default="0.5", help="fingertip-object friction coefficient (default 0.5)")
-    g.add_argument("--safety", default="1.1", help="required safety factor on F_req = W/(N_f mu) (default 1.1)")
-    g.add_argument("--blocks", type=int, default=2, help="blocks per finger (default 2)")
-    g.add_argument("--from", dest="ids_from", default="29-42",
+    g.add_argument("--object-mass", default=D["object_mass"], help="object mass (default 8g)")
+    g.add_argument("--object-width", default=D["object_width"], help="object width between the faces (default 20mm)")
+    g.add_argument("--friction", default=D["friction"], help="fingertip-object friction coefficient (default 0.5)")
+    g.add_argument("--safety", default=D["safety"], help="required safety factor on F_req = W/(N_f mu) (default 1.1)")
+    g.add_argument("--blocks", type=int, default=D["blocks"], help="blocks per finger (default 2)")
+    g.add_argument("--from", dest="ids_from", default=D["from"],
                    help="candidate design IDs (default 29-42: D = 0.44 mm, L = 10-12.5 mm)")
-    g.add_argument("--fingers", default="2", help="finger counts to try, e.g. 2,3 (default 2)")
-    g.add_argument("--base-angle", default="45deg", help="base angles to try, e.g. 35:55:10deg (default 45deg)")
-    g.add_argument("--base-gap", default="auto", help="base gaps to try, e.g. 50,55mm, or auto (default)")
-    g.add_argument("--voltage", default="0:2.8:0.05kV", help="voltage ramp (default 0:2.8:0.05kV)")
-    g.add_argument("--top", type=int, default=3, help="how many designs to report (default 3)")
+    g.add_argument("--fingers", default=D["fingers"], help="finger counts to try, e.g. 2,3 (default 2)")
+    g.add_argument("--base-angle", default=D["base_angle"], help="base angles to try, e.g. 35:55:10deg (default 45deg)")
+    g.add_argument("--base-gap", default=D["base_gap"], help="base gaps to try, e.g. 50,55mm, or auto (default)")
+    g.add_argument("--voltage", default=D["voltage"], help="voltage ramp (default 0:2.8:0.05kV)")
+    g.add_argument("--top", type=int, default=D["top"], help="how many designs to report (default 3)")
     g.add_argument("--verify", type=int, default=None, help="screened candidates solved forward (default 3 x --top)")
     add_output_options(g)
     g.set_defaults(func=run_gripper)
@@ -172,46 +174,16 @@ def run_gripper(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
     import numpy as np
 
-    from softbot.robotfile.chain import voltage_ramp
-    from softbot.studies.design_inputs import parse_id_set
-    from softbot.units import parse_quantity, parse_range
+    from softbot.interfaces.design_readers import design_gripper, read_design_gripper
 
-    mass = parse_quantity(args.object_mass, "mass", "--object-mass")
-    width = parse_quantity(args.object_width, "length", "--object-width")
-    mu = parse_quantity(args.friction, "dimensionless", "--friction")
-    safety = parse_quantity(args.safety, "dimensionless", "--safety")
-    for v, f in ((mass, "--object-mass"), (width, "--object-width"), (mu, "--friction")):
-        if not v > 0:
-            raise InputError(f, f"must be > 0, got {v:g}")
-    if not safety >= 1:
-        raise InputError("--safety", f"must be >= 1, got {safety:g}")
-    m = _positive(args.blocks, "--blocks", 2, 4)
-    top = _positive(args.top, "--top", 1, 50)
-    ids = parse_id_set(args.ids_from)
-    try:
-        fingers = [int(x) for x in str(args.fingers).split(",")]
-    except ValueError:
-        raise InputError("--fingers", f"{args.fingers!r} must be finger counts, e.g. 2,3") from None
-    for n in fingers:
-        _positive(n, "--fingers", 1, 8)
-    betas = parse_range(args.base_angle, "angle", "--base-angle")
-    if np.any((betas < 0) | (betas >= np.pi / 2)):
-        raise InputError("--base-angle", f"must be in [0, 90) deg, got {args.base_angle!r}")
-    gaps: list[float | None]
-    if str(args.base_gap).strip() == "auto":
-        gaps = [None]
-    else:
-        gv = parse_range(args.base_gap, "length", "--base-gap")
-        if np.any(gv <= 0):
-            raise InputError("--base-gap", f"must be > 0, got {args.base_gap!r}")
-        gaps = [float(x) for x in gv]
-    volts = voltage_ramp(args.voltage)
-    if args.verify is not None:
-        _positive(args.verify, "--verify")
-    from softbot.studies.design_gripper import design_gripper
-
-    r = design_gripper(mass, width, mu, safety, ids, m, fingers, [float(b) for b in betas], gaps, volts,
-                       top_k=top, verify=args.verify)
+    # the reader the explorer's gripper design page uses too (interfaces/design_readers.py)
+    inputs = read_design_gripper({
+        "object_mass": args.object_mass, "object_width": args.object_width, "friction": args.friction,
+        "safety": args.safety, "blocks": args.blocks, "from": args.ids_from, "fingers": args.fingers,
+        "base_angle": args.base_angle, "base_gap": args.base_gap, "voltage": args.voltage, "top": args.top,
+        "verify": args.verify})
+    mass, width, mu, safety = inputs.object_mass, inputs.object_width, inputs.friction, inputs.safety
+    r = design_gripper(inputs)
     if args.plot:
         from softbot.interfaces.plots_design import plot_gripper_designs
 

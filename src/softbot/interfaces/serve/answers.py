@@ -382,6 +382,30 @@ def design_chain(fields: Fields, progress: Callable[[float, str], None] | None =
     return _reply(r.to_json())
 
 
+GRIPPER_FIELDS = ("object_mass", "object_width", "friction", "safety", "blocks", "from", "fingers", "base_angle",
+                  "base_gap", "voltage", "top", "verify")
+
+
+def design_gripper(fields: Fields, progress: Callable[[float, str], None] | None = None,
+                   cancelled: Callable[[], bool] | None = None) -> dict[str, Any]:
+    """``softbot design gripper --object-mass .. --object-width .. --friction .. --safety .. --blocks .. --from ..
+    --fingers .. --base-angle .. --base-gap .. --voltage .. --top .. --verify .. --json`` (an empty field: the
+    command's default), read by the command's own reader. One search, as the chain design's job: it tells it
+    started, and a cancel is answered when the search is done."""
+    from softbot.interfaces.design_readers import design_gripper as search
+    from softbot.interfaces.design_readers import read_design_gripper
+
+    tell = progress or (lambda f, t: None)
+    inputs = read_design_gripper({n: _text(fields, n) for n in GRIPPER_FIELDS})
+    fingers = len(inputs.ids) ** inputs.blocks
+    tell(0.05, f"screening {fingers} finger(s) of {inputs.blocks} blocks at {len(inputs.base_angles)} base "
+               "angle(s), then forward grasp solves of the best")
+    r = search(inputs)
+    if cancelled is not None and cancelled():
+        raise Cancelled()
+    return _reply(r.to_json())
+
+
 MAP_POINTS = 400  # frequencies x amplitudes of one speed map
 
 

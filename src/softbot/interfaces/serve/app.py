@@ -2,9 +2,10 @@
 
 ``POST /api/{block,chain,grasp}`` and ``POST /api/frame/{modes,response}`` answer at once (in the server's thread
 pool, so one tab's answer never waits on another's); ``POST /api/jobs/walk`` starts a job whose ``GET
-/api/jobs/ID`` tells its progress and answer (``POST /api/jobs/speed-map``: speed over frequency x amplitude, and
-``POST /api/jobs/design-chain``: ``softbot design chain``, jobs too), and ``DELETE /api/jobs/ID`` cancels it. Bad
-input is answered with HTTP 422 and the CLI's one line (``softbot chain: error: --ids: ...``) and its field. ``GET
+/api/jobs/ID`` tells its progress and answer (``POST /api/jobs/speed-map``: speed over frequency x amplitude;
+``POST /api/jobs/design-chain`` and ``/api/jobs/design-gripper``: ``softbot design chain`` and ``softbot design
+gripper``: jobs too), and ``DELETE /api/jobs/ID`` cancels it. Bad input is answered with HTTP 422 and the CLI's
+one line (``softbot chain: error: --ids: ...``) and its field. ``GET
 /api/results`` names the sweep and design results (``*.nc``, ``*.zarr``) in the served folders, which ``POST
 /api/sweep/open?result=NAME`` reads. Everything the pages load comes from this server: Plotly is the ``plotly``
 package's own ``plotly.min.js``.
@@ -29,7 +30,7 @@ from softbot.interfaces.serve import answers
 from softbot.interfaces.serve.jobs import Jobs
 
 STATIC = Path(__file__).with_name("static")
-PAGES = ("chain", "frame", "walk", "grasp", "sweep", "design")
+PAGES = ("chain", "frame", "walk", "grasp", "sweep", "design", "design-gripper")
 
 # the quick answers, by the CLI command whose --json they return
 QUICK = {"block": answers.block, "chain": answers.chain, "grasp": answers.grasp}
@@ -144,13 +145,20 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
     async def start_map(request: Request) -> Response:
         return await _start_walk_job(request, answers.speed_map)
 
-    async def start_design(request: Request) -> Response:
+    async def _start_design_job(request: Request, compute: Callable[..., Any]) -> Response:
+        """A design job (``softbot design chain`` or ``gripper``: the command's errors say ``softbot design``)."""
         try:
             fields = await _fields(request)
         except InputError as exc:
             return JSONResponse(error_of("design", exc), status_code=400)
-        job = jobs.start("design", lambda tell, cancelled: answers.design_chain(fields, tell, cancelled), error_of)
+        job = jobs.start("design", lambda tell, cancelled: compute(fields, tell, cancelled), error_of)
         return JSONResponse(job.public(), status_code=202)
+
+    async def start_design(request: Request) -> Response:
+        return await _start_design_job(request, answers.design_chain)
+
+    async def start_gripper_design(request: Request) -> Response:
+        return await _start_design_job(request, answers.design_gripper)
 
     async def job_state(request: Request) -> Response:
         job = jobs.get(request.path_params["job"])
@@ -200,6 +208,7 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         Route("/api/jobs/walk", start_walk, methods=["POST"]),
         Route("/api/jobs/speed-map", start_map, methods=["POST"]),
         Route("/api/jobs/design-chain", start_design, methods=["POST"]),
+        Route("/api/jobs/design-gripper", start_gripper_design, methods=["POST"]),
         Route("/api/jobs/{job}", job_state, methods=["GET", "DELETE"]),
         Route("/api/sweep/open", open_sweep, methods=["POST"]),
         Route("/api/results", result_list),

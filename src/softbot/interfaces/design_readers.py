@@ -1,0 +1,126 @@
+"""What ``softbot design gripper`` is asked, read once for the command line and the explorer.
+
+The CLI (``interfaces/cli/design.py``) and the explorer's design pages (``interfaces/serve/answers.py``) both
+hand the fields as a person typed them (strings with units; a whole number may come already parsed, as argparse
+gives it) to the reader here, so a bad field raises the same ``InputError`` line in both, and both run the same
+search with the same values. Nothing here loads JAX: a refusal comes before any compile.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from softbot.errors import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# the command's defaults (its --help states them); an explorer field left empty takes the same
+GRIPPER_DEFAULTS: dict[str, Any] = {
+    "object_mass": "8g", "object_width": "20mm", "friction": "0.5", "safety": "1.1", "blocks": 2,
+    "from": "29-42", "fingers": "2", "base_angle": "45deg", "base_gap": "auto", "voltage": "0:2.8:0.05kV",
+    "top": 3, "verify": None,
+}
+
+
+def _given(given: Mapping[str, Any], name: str, defaults: Mapping[str, Any]) -> Any:
+    v = given.get(name)
+    return defaults[name] if v is None else v
+
+
+def whole(value: Any, field: str) -> int:
+    """A whole-number option: an int (argparse parsed it) or its text (an explorer field)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return value
+    try:
+        return int(str(value).strip())
+    except ValueError:
+        raise InputError(field, f"must be a whole number, got {str(value)!r}") from None
+
+
+def bounded(value: int, field: str, low: int = 1, high: int | None = None) -> int:
+    if value < low or (high is not None and value > high):
+        rng = f">= {low}" if high is None else f"{low} to {high}"
+        raise InputError(field, f"must be {rng}, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class GripperDesignInputs:
+    """``softbot design gripper``'s inputs in SI (angles rad); ``base_gaps`` None entries mean auto."""
+
+    object_mass: float
+    object_width: float
+    friction: float
+    safety: float
+    ids: list[int]
+    blocks: int
+    fingers: list[int]
+    base_angles: list[float]
+    base_gaps: list[float | None]
+    voltages: np.ndarray
+    top: int
+    verify: int | None
+
+
+def read_design_gripper(given: Mapping[str, Any]) -> GripperDesignInputs:
+    """The fields by ``GRIPPER_DEFAULTS``' names (``from``: the candidate IDs, ``--from``); a missing one
+    (None: the explorer sends an empty field so) takes the command's default. Refusals name the command's
+    option (``--safety``)."""
+    import numpy as np
+
+    from softbot.studies.design_inputs import parse_id_set
+    from softbot.units import parse_quantity, parse_range, voltage_ramp
+
+    def get(name: str) -> Any:
+        return _given(given, name, GRIPPER_DEFAULTS)
+
+    mass = parse_quantity(get("object_mass"), "mass", "--object-mass")
+    width = parse_quantity(get("object_width"), "length", "--object-width")
+    mu = parse_quantity(get("friction"), "dimensionless", "--friction")
+    safety = parse_quantity(get("safety"), "dimensionless", "--safety")
+    for v, f in ((mass, "--object-mass"), (width, "--object-width"), (mu, "--friction")):
+        if not v > 0:
+            raise InputError(f, f"must be > 0, got {v:g}")
+    if not safety >= 1:
+        raise InputError("--safety", f"must be >= 1, got {safety:g}")
+    m = bounded(whole(get("blocks"), "--blocks"), "--blocks", 2, 4)
+    top = bounded(whole(get("top"), "--top"), "--top", 1, 50)
+    ids = parse_id_set(get("from"))
+    text = str(get("fingers"))
+    try:
+        fingers = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise InputError("--fingers", f"{text!r} must be finger counts, e.g. 2,3") from None
+    for n in fingers:
+        bounded(n, "--fingers", 1, 8)
+    angle_text = get("base_angle")
+    betas = parse_range(angle_text, "angle", "--base-angle")
+    if np.any((betas < 0) | (betas >= np.pi / 2)):
+        raise InputError("--base-angle", f"must be in [0, 90) deg, got {angle_text!r}")
+    gap_text = get("base_gap")
+    gaps: list[float | None]
+    if str(gap_text).strip() == "auto":
+        gaps = [None]
+    else:
+        gv = parse_range(gap_text, "length", "--base-gap")
+        if np.any(gv <= 0):
+            raise InputError("--base-gap", f"must be > 0, got {gap_text!r}")
+        gaps = [float(x) for x in gv]
+    volts = voltage_ramp(get("voltage"))
+    verify = get("verify")
+    if verify is not None:
+        verify = bounded(whole(verify, "--verify"), "--verify")
+    return GripperDesignInputs(object_mass=mass, object_width=width, friction=mu, safety=safety, ids=ids, blocks=m,
+                               fingers=fingers, base_angles=[float(b) for b in betas], base_gaps=gaps,
+                               voltages=volts, top=top, verify=verify)
+
+
+def design_gripper(i: GripperDesignInputs) -> Any:
+    """The search (``studies.design_gripper``: JAX, loaded only once the input is accepted)."""
+    from softbot.studies.design_gripper import design_gripper as search
+
+    return search(i.object_mass, i.object_width, i.friction, i.safety, i.ids, i.blocks, i.fingers, i.base_angles,
+                  i.base_gaps, i.voltages, top_k=i.top, verify=i.verify)
