@@ -1,4 +1,5 @@
-"""What ``softbot design gripper`` is asked, read once for the command line and the explorer.
+"""What ``softbot design chain`` and ``softbot design gripper`` are asked, read once for the command line and
+the explorer.
 
 The CLI (``interfaces/cli/design.py``) and the explorer's design pages (``interfaces/serve/answers.py``) both
 hand the fields as a person typed them (strings with units; a whole number may come already parsed, as argparse
@@ -17,7 +18,11 @@ from softbot.errors import InputError
 if TYPE_CHECKING:
     import numpy as np
 
-# the command's defaults (its --help states them); an explorer field left empty takes the same
+# the commands' defaults (their --help states them); an explorer field left empty takes the same
+CHAIN_DEFAULTS: dict[str, Any] = {
+    "target": None, "blocks": 3, "from": None, "phi": None, "voltage": None, "custom": False, "dir_scale": "10mm",
+    "top": 5, "max_chains": 2_000_000, "beam": 2000, "prove": False, "max_nodes": 200_000,
+}
 GRIPPER_DEFAULTS: dict[str, Any] = {
     "object_mass": "8g", "object_width": "20mm", "friction": "0.5", "safety": "1.1", "blocks": 2,
     "from": "29-42", "fingers": "2", "base_angle": "45deg", "base_gap": "auto", "voltage": "0:2.8:0.05kV",
@@ -45,6 +50,63 @@ def bounded(value: int, field: str, low: int = 1, high: int | None = None) -> in
         rng = f">= {low}" if high is None else f"{low} to {high}"
         raise InputError(field, f"must be {rng}, got {value}")
     return value
+
+
+@dataclass(frozen=True)
+class ChainDesignInputs:
+    """``softbot design chain``'s inputs in SI: the targets, the blocks per chain, the candidate IDs, each
+    block's angle choices (rad), the voltages tried for free targets (V), and the search's options."""
+
+    targets: list[Any]  # studies.design_inputs.TipTarget
+    blocks: int
+    ids: list[int]
+    phis: list[list[float]]
+    voltages: np.ndarray
+    custom: bool
+    dir_scale: float
+    top: int
+    max_chains: int
+    beam: int
+    prove: bool
+    max_nodes: int
+
+
+def read_design_chain(given: Mapping[str, Any]) -> ChainDesignInputs:
+    """The fields by ``CHAIN_DEFAULTS``' names (``target``: a list of target strings; ``from``: ``--from``);
+    a missing one (None) takes the command's default. Refusals name the command's option (``--blocks``)."""
+    from softbot.studies.design_inputs import parse_id_set, parse_phi_choices, parse_targets
+    from softbot.units import parse_quantity, voltage_ramp
+
+    def get(name: str) -> Any:
+        return _given(given, name, CHAIN_DEFAULTS)
+
+    targets = parse_targets(get("target"))
+    m = bounded(whole(get("blocks"), "--blocks"), "--blocks", 1, 8)
+    top = bounded(whole(get("top"), "--top"), "--top", 1, 100)
+    beam = bounded(whole(get("beam"), "--beam"), "--beam")
+    max_chains = bounded(whole(get("max_chains"), "--max-chains"), "--max-chains")
+    max_nodes = bounded(whole(get("max_nodes"), "--max-nodes"), "--max-nodes")
+    ids = parse_id_set(get("from"))
+    phis = parse_phi_choices(get("phi"), m)
+    grid = voltage_ramp(get("voltage") or "0:2.8:0.1kV")
+    if grid[-1] > 2.8e3:
+        raise InputError("--voltage", "must stay within 0 to 2.8 kV (the calibrated range)")
+    dir_text = get("dir_scale")
+    dir_scale = parse_quantity(dir_text, "length", "--dir-scale")
+    if dir_scale < 0:
+        raise InputError("--dir-scale", f"must be >= 0, got {dir_text!r}")
+    return ChainDesignInputs(targets=targets, blocks=m, ids=ids, phis=phis, voltages=grid, custom=bool(get("custom")),
+                             dir_scale=dir_scale, top=top, max_chains=max_chains, beam=beam, prove=bool(get("prove")),
+                             max_nodes=max_nodes)
+
+
+def design_chain(i: ChainDesignInputs) -> Any:
+    """The search (``studies.design_chain``: JAX, loaded only once the input is accepted)."""
+    from softbot.studies.design_chain import design_chain as search
+
+    return search(i.targets, i.blocks, i.ids, i.phis, i.voltages, top_k=i.top, custom=i.custom,
+                  dir_scale=i.dir_scale, max_chains=i.max_chains, beam=i.beam, prove=i.prove,
+                  max_nodes=i.max_nodes)
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,9 @@ import argparse
 import sys
 from typing import Any
 
-from softbot.errors import InputError
 from softbot.interfaces.cli import design_robot
 from softbot.interfaces.cli.common import add_output_options, check_png_path, print_result
-from softbot.interfaces.design_readers import GRIPPER_DEFAULTS
+from softbot.interfaces.design_readers import CHAIN_DEFAULTS, GRIPPER_DEFAULTS
 
 TARGET_HELP = ('tip target "X,Y,Z UNIT [@ VOLTAGE] [load LOAD] [dir DX,DY,DZ]" in the base frame (chain along +Z, '
                'phi=0 bends toward +X), e.g. "12,0,38mm @ 2kV load 3g"; without @ the voltage is free (searched over '
@@ -27,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             raise SystemExit(2)
 
     dsub = p.add_subparsers(dest="design_command", required=True, parser_class=_Nested)
+    C = CHAIN_DEFAULTS  # the reader's: an explorer field left empty takes the same
     c = dsub.add_parser(
         "chain", help="the top-k chains of m table blocks that put the tip on target",
         description="Exhaustive batched search over the coupled chain equilibria where the space allows "
@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "free voltages (and --custom D, L, lambda1) refined by gradient through the equilibrium; every "
         "candidate verified by the forward path-following solve (unstable ones dropped, and said so).")
     c.add_argument("--target", action="append", default=None, help=TARGET_HELP)
-    c.add_argument("--blocks", type=int, default=3, help="number of blocks m (default 3)")
+    c.add_argument("--blocks", type=int, default=C["blocks"], help="number of blocks m (default 3)")
     c.add_argument("--from", dest="ids_from", default=None,
                    help="candidate design IDs, e.g. 1-84 (default), 1-21,36,63")
     c.add_argument("--phi", default=None,
@@ -45,17 +45,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--custom", action="store_true",
                    help="refine every block's D, L, lambda1 continuously within the table's range "
                    "(the validity envelope)")
-    c.add_argument("--dir-scale", default="10mm",
+    c.add_argument("--dir-scale", default=C["dir_scale"],
                    help="length per radian weighing a direction error against a position error (default 10mm)")
-    c.add_argument("--top", type=int, default=5, help="how many designs to report (default 5)")
-    c.add_argument("--max-chains", type=int, default=2_000_000,
+    c.add_argument("--top", type=int, default=C["top"], help="how many designs to report (default 5)")
+    c.add_argument("--max-chains", type=int, default=C["max_chains"],
                    help="largest exhaustive search (chain equilibria); beyond it a beam search (default 2000000)")
-    c.add_argument("--beam", type=int, default=2000, help="beam width of the beam search (default 2000)")
+    c.add_argument("--beam", type=int, default=C["beam"], help="beam width of the beam search (default 2000)")
     c.add_argument("--prove", action="store_true",
                    help="after a beam search with a gap, branch and bound with its best as incumbent: prune every "
                    "prefix whose rigorous bound is above it, solve every chain left (proves the optimum of the "
                    "search, or states the bound reached)")
-    c.add_argument("--max-nodes", type=int, default=200_000,
+    c.add_argument("--max-nodes", type=int, default=C["max_nodes"],
                    help="branch and bound stops when more prefixes than this survive a level (default 200000)")
     add_output_options(c)
     c.set_defaults(func=run_chain)
@@ -97,37 +97,15 @@ def rewrite_argv(items: list[str]) -> list[str]:
     return items
 
 
-def _positive(value: int, field: str, low: int = 1, high: int | None = None) -> int:
-    if value < low or (high is not None and value > high):
-        rng = f">= {low}" if high is None else f"{low} to {high}"
-        raise InputError(field, f"must be {rng}, got {value}")
-    return value
-
-
 def run_chain(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
-    from softbot.robotfile.chain import voltage_ramp
-    from softbot.studies.design_inputs import parse_id_set, parse_phi_choices, parse_targets
-    from softbot.units import parse_quantity
+    from softbot.interfaces.design_readers import design_chain, read_design_chain
 
-    targets = parse_targets(args.target)
-    m = _positive(args.blocks, "--blocks", 1, 8)
-    top = _positive(args.top, "--top", 1, 100)
-    _positive(args.beam, "--beam")
-    _positive(args.max_chains, "--max-chains")
-    _positive(args.max_nodes, "--max-nodes")
-    ids = parse_id_set(args.ids_from)
-    phis = parse_phi_choices(args.phi, m)
-    grid = voltage_ramp(args.voltage or "0:2.8:0.1kV")
-    if grid[-1] > 2.8e3:
-        raise InputError("--voltage", "must stay within 0 to 2.8 kV (the calibrated range)")
-    dir_scale = parse_quantity(args.dir_scale, "length", "--dir-scale")
-    if dir_scale < 0:
-        raise InputError("--dir-scale", f"must be >= 0, got {args.dir_scale!r}")
-    from softbot.studies.design_chain import design_chain  # JAX: once the input is accepted
-
-    r = design_chain(targets, m, ids, phis, grid, top_k=top, custom=args.custom, dir_scale=dir_scale,
-                     max_chains=args.max_chains, beam=args.beam, prove=args.prove, max_nodes=args.max_nodes)
+    # the reader the explorer's design page uses too (interfaces/design_readers.py)
+    r = design_chain(read_design_chain({
+        "target": args.target, "blocks": args.blocks, "from": args.ids_from, "phi": args.phi,
+        "voltage": args.voltage, "custom": args.custom, "dir_scale": args.dir_scale, "top": args.top,
+        "max_chains": args.max_chains, "beam": args.beam, "prove": args.prove, "max_nodes": args.max_nodes}))
     if args.plot:
         from softbot.interfaces.plots_design import plot_chain_designs
 

@@ -336,47 +336,21 @@ def _targets(fields: Fields) -> list[str]:
     return [str(t).strip() for t in items if str(t).strip()]
 
 
-def _bounded(fields: Fields, name: str, field: str, default: int, low: int, high: int | None = None) -> int:
-    """A whole-number option of ``softbot design chain`` and its range (the command's ``_positive``)."""
-    v = _int(fields, name, field, default)
-    assert v is not None
-    if v < low or (high is not None and v > high):
-        raise InputError(field, f"must be {f'>= {low}' if high is None else f'{low} to {high}'}, got {v}")
-    return v
-
-
 def design_chain(fields: Fields, progress: Callable[[float, str], None] | None = None,
                  cancelled: Callable[[], bool] | None = None) -> dict[str, Any]:
     """``softbot design chain --target .. [--target ..] --blocks .. --from .. --phi .. --voltage .. --custom
     --dir-scale .. --top .. --json`` (the search's limits at the command's defaults: --max-chains 2000000,
-    --beam 2000, --max-nodes 200000, no --prove). One search: it tells it started and when it ended, and a
-    cancel is answered when the search is done (it is not cut)."""
-    from softbot.robotfile.chain import voltage_ramp
-    from softbot.studies.design_inputs import parse_id_set, parse_phi_choices, parse_targets
-    from softbot.units import parse_quantity
+    --beam 2000, --max-nodes 200000, no --prove), read by the command's own reader. One search: it tells it
+    started and when it ended, and a cancel is answered when the search is done (it is not cut)."""
+    from softbot.interfaces.design_readers import design_chain as search
+    from softbot.interfaces.design_readers import read_design_chain
 
     tell = progress or (lambda f, t: None)
-    texts = _targets(fields)
-    if not texts:
-        raise InputError("--target", "required: at least one target, e.g. '12,0,38mm @ 2kV'")
-    targets = parse_targets(texts)
-    m = _bounded(fields, "blocks", "--blocks", 3, 1, 8)
-    top = _bounded(fields, "top", "--top", 5, 1, 100)
-    ids = parse_id_set(_text(fields, "from"))
-    phis = parse_phi_choices(_text(fields, "phi"), m)
-    grid = voltage_ramp(_text(fields, "voltage") or "0:2.8:0.1kV")
-    if grid[-1] > 2.8e3:
-        raise InputError("--voltage", "must stay within 0 to 2.8 kV (the calibrated range)")
-    dir_text = _text(fields, "dir_scale") or "10mm"
-    dir_scale = parse_quantity(dir_text, "length", "--dir-scale")
-    if dir_scale < 0:
-        raise InputError("--dir-scale", f"must be >= 0, got {dir_text!r}")
-    custom = str(fields.get("custom", "")).strip().lower() in ("1", "true", "yes", "on")
-    from softbot.studies.design_chain import design_chain as search
-
-    tell(0.05, f"searching chains of {m} block(s) for {len(targets)} target(s)")
-    r = search(targets, m, ids, phis, grid, top_k=top, custom=custom, dir_scale=dir_scale, max_chains=2_000_000,
-               beam=2000, prove=False, max_nodes=200_000)
+    custom = str(fields.get("custom", "")).strip().lower() in ("1", "true", "yes", "on")  # a checkbox
+    given = {n: _text(fields, n) for n in ("blocks", "from", "phi", "voltage", "dir_scale", "top")}
+    inputs = read_design_chain({**given, "target": _targets(fields), "custom": custom})
+    tell(0.05, f"searching chains of {inputs.blocks} block(s) for {len(inputs.targets)} target(s)")
+    r = search(inputs)
     if cancelled is not None and cancelled():
         raise Cancelled()
     return _reply(r.to_json())
