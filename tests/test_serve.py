@@ -113,6 +113,10 @@ def test_flags_come_with_the_unit_the_cli_shows_them_in(client, capsys):
         line = short_line(Flag(name, f["value"], f["limit"], f["reason"])).replace("um", "µm")
         assert f"{f['value'] * u['factor']:.4g} {u['unit']}" in line
         assert f"{f['limit'] * u['factor']:.4g} {u['unit']}" in line
+        # and the reason the page shows beside them reads in the same unit (its value and limit stay SI)
+        reason = f["reason"].replace("um", "µm")
+        assert f"= {f['value'] * u['factor']:.4g} {u['unit']}, must be" in reason
+        assert f"{f['limit'] * u['factor']:.4g} {u['unit']}: " in reason
     assert flags["above_breakdown"]["limit"] == pytest.approx(80e6, rel=1e-12)  # SI in the answer
     # a flag no envelope file defines (a count) has no unit to be shown in
     assert answers.flag_units({"flags": [{"name": "peak_at_edge", "value": 3.0, "limit": 0.0, "reason": ""}]}) == {}

@@ -130,7 +130,11 @@ def test_chain_page_shows_the_cli_numbers_and_flags(page, server, capsys):
         "⚑ voltage_above_calibrated: 3.5 kV (limit 2.8 kV)"
     assert page.locator("#field-flags [data-flag=above_breakdown]").inner_text() == \
         f"⚑ above_breakdown: {shown(bd['value'] * 1e-6)} V/µm (limit 80 V/µm)"
-    assert "against 80 V/µm" in page.locator("#flags li[data-flag=above_breakdown]").inner_text()
+    listed = page.locator("#flags li[data-flag=above_breakdown]").inner_text()
+    assert "against 80 V/µm" in listed
+    # its reason in the same unit as its numbers, not SI (the answer's value and limit stay SI)
+    assert f"film_field = {shown(bd['value'] * 1e-6)} V/µm, must be <= breakdown_field = 80 V/µm" in listed
+    assert "V/m" not in listed.replace("V/µm", "")
     shot(page, "chain-flags")
 
 

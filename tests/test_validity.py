@@ -102,8 +102,21 @@ def test_just_outside_is_refused_or_flagged_with_its_reason(family, b):
         f = flags[0]
         assert f.value == x and f.limit == _limit(b)
         assert b.reason in f.reason and b.source in f.reason and "\n" not in f.reason
+        # the reason's numbers in the unit the flag's line shows (display_unit), its value and limit SI
+        assert f.reason.startswith(f"{b.quantity.name} = {b.shown(x)}, must be ") and b.shown(f.limit) in f.reason
+        assert f"{b.quantity.name} = {b.shown(x)}, must be " in val.short_line(f, width=1000)
         d = f.as_dict()
         assert set(d) == {"name", "value", "limit", "reason"}
+
+
+def test_a_flags_reason_reads_in_its_display_unit_while_its_value_and_limit_stay_si():
+    flags = {f.name: f for f in val.check("blocks", {"film_field": 1.078e8, "breakdown_field": 8e7,
+                                                      "niti_strain": 0.02})}
+    bd, strain = flags["above_breakdown"], flags["niti_not_linear"]
+    assert (bd.value, bd.limit, strain.value, strain.limit) == (1.078e8, 8e7, 0.02, 0.01)
+    assert bd.reason.startswith("film_field = 107.8 V/um, must be <= breakdown_field = 80 V/um: the film field")
+    assert strain.reason.startswith("niti_strain = 2%, must be <= 1%: ")
+    assert val.short_line(bd).startswith("flag above_breakdown: film_field = 107.8 V/um, must be <= 80 V/um (")
 
 
 @pytest.mark.parametrize("family,b", ALL, ids=IDS)

@@ -84,12 +84,19 @@ class Bound:
             return value >= limit if self.open else value > limit
         return value <= limit if self.open else value < limit
 
-    def requirement(self, limit: float) -> str:
-        """'<= 0.009 m', '> 0 m', '<= breakdown_field = 8e+07 V/m': what a value must be."""
+    def requirement(self, limit: float, display: bool = False) -> str:
+        """'<= 0.009 m', '> 0 m', '<= breakdown_field = 8e+07 V/m': what a value must be (``display``: in
+        the unit the flag lines show, ``shown``: '<= breakdown_field = 80 V/um')."""
         op = {("max", False): "<=", ("max", True): "<", ("min", False): ">=", ("min", True): ">"}[
             (self.side, self.open)]
-        lim = _show(limit, self.quantity.unit)
+        lim = self.shown(limit) if display else _show(limit, self.quantity.unit)
         return f"{op} {self.limit_of.name} = {lim}" if self.limit_of is not None else f"{op} {lim}"
+
+    def shown(self, x: float) -> str:
+        """An SI number of this bound as a person reads it: in ``display_unit``'s unit ('107.8 V/um', '3.5 kV',
+        '12%'), the one a flag's line, its reason and the explorer's badge all use."""
+        unit, k = _display(self)
+        return f"{x * k:.4g} {unit}" if unit and unit != "%" else f"{x * k:.4g}{unit}"
 
 
 def families() -> tuple[str, ...]:
@@ -139,9 +146,11 @@ def check(family: str, values: Mapping[str, Any], fields: Mapping[str, str] | No
         if b.kind == "impossible":
             field = fields.get(b.quantity.name, b.quantity.name)
             raise InputError(field, f"{shown} must be {b.requirement(limit)} ({b.reason})")
+        # the flag's value and limit stay SI (the JSON's); its reason reads as its line does, in display units
         flags.append(Flag(
             name=b.name, value=worst, limit=limit,
-            reason=f"{b.quantity.name} = {shown}, must be {b.requirement(limit)}: {b.reason} (source: {b.source})",
+            reason=f"{b.quantity.name} = {b.shown(worst)}, must be {b.requirement(limit, display=True)}: "
+                   f"{b.reason} (source: {b.source})",
         ))
     return tuple(flags)
 
@@ -296,10 +305,8 @@ def short_line(flag: Flag, width: int = 120) -> str:
     """``flag NAME: VALUE against limit LIMIT — what it means``, at most ``width`` characters."""
     b = bound_named(flag.name)
     if b is not None:
-        unit, k = _display(b)
         op = {("max", False): "<=", ("max", True): "<", ("min", False): ">=", ("min", True): ">"}[(b.side, b.open)]
-        u = f" {unit}" if unit and unit != "%" else unit
-        head = f"flag {flag.name}: {b.quantity.name} = {flag.value * k:.4g}{u}, must be {op} {flag.limit * k:.4g}{u}"
+        head = f"flag {flag.name}: {b.quantity.name} = {b.shown(flag.value)}, must be {op} {b.shown(flag.limit)}"
         # a caller's context before the envelope's own words ("under its own weight and payload: ...")
         what = b.reason if flag.reason.startswith(b.quantity.name) or not flag.reason else flag.reason
     else:

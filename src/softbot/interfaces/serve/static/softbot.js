@@ -80,6 +80,12 @@ const softbot = (() => {
     return u.unit === "%" ? `${fmt(v * u.factor)} %` : `${fmt(v * u.factor)} ${u.unit}`;
   }
 
+  // a flag's reason as the page writes units: its numbers are already in the flag's display unit (the CLI's
+  // flag lines'), spelt "um" in ASCII there; the badges' "µm"
+  function reasonText(f) {
+    return (f.reason || "").replace(/\bum\b/g, "µm");
+  }
+
   // each flag beside the number it qualifies: name, value against its limit, and the reason on hover
   function flagBadges(flags, where) {
     const el = typeof where === "string" ? document.getElementById(where) : where;
@@ -89,7 +95,7 @@ const softbot = (() => {
       const b = document.createElement("span");
       b.className = "flag";
       b.dataset.flag = f.name;
-      b.title = f.reason || "";
+      b.title = reasonText(f);
       const lim = f.limit === null || f.limit === undefined ? "" : ` (limit ${flagNumber(f, f.limit)})`;
       b.textContent = `⚑ ${f.name}: ${flagNumber(f, f.value)}${lim}`;
       el.appendChild(b);
@@ -104,7 +110,7 @@ const softbot = (() => {
       const li = document.createElement("li");
       li.dataset.flag = f.name;
       const lim = f.limit === null || f.limit === undefined ? "" : ` against ${flagNumber(f, f.limit)}`;
-      li.textContent = `${f.name}: ${flagNumber(f, f.value)}${lim} — ${f.reason || ""}`;
+      li.textContent = `${f.name}: ${flagNumber(f, f.value)}${lim} — ${reasonText(f)}`;
       el.appendChild(li);
     }
     if (!(flags || []).length) el.innerHTML = "<li class='none'>no flags: inside the model's validity</li>";
@@ -115,5 +121,6 @@ const softbot = (() => {
     return (...a) => { clearTimeout(t); t = setTimeout(() => fn(...a), ms); };
   }
 
-  return {ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, debounce};
+  return {ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, reasonText,
+          debounce};
 })();
