@@ -18,7 +18,7 @@ from starlette.testclient import TestClient  # noqa: E402
 
 from softbot.interfaces.cli.main import main  # noqa: E402
 from softbot.interfaces.serve import answers  # noqa: E402
-from softbot.interfaces.serve.app import create_app, plotly_js  # noqa: E402
+from softbot.interfaces.serve.app import PAGES, create_app, plotly_js  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -329,11 +329,16 @@ def test_pages_and_plotly_are_served_locally(client):
     assert plotly_js().is_file()
     r = client.get("/vendor/plotly.min.js")
     assert r.status_code == 200 and len(r.content) > 1_000_000
-    for page in ("chain", "frame", "walk", "grasp", "sweep", "design", "design-gripper"):
+    assert set(PAGES) == {"chain", "frame", "walk", "grasp", "sweep", "design", "design-gripper"}
+    for page in PAGES:
         r = client.get(f"/{page}")
         assert r.status_code == 200
         # nothing from outside the machine: every script and style sheet is the server's own
         assert "http://" not in r.text and "https://" not in r.text
+        # one nav bar for all, softbot.js's: no page writes its own
+        assert "<nav" not in r.text and "softbot.nav();" in r.text
+    js = client.get("/static/softbot.js").text
+    assert all(f'["/{page}", ' in js for page in PAGES)  # the nav names every page served
     robots = {x["name"]: x for x in client.get("/api/robots").json()["robots"]}
     assert robots["bristle_robot"]["kind"] == "frame" and robots["piezo_crawler"]["walks"]
 

@@ -256,6 +256,7 @@ def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys
     """The design page's refusal (found before any search: cheap) is the command's line, beside its field;
     its answers are the command's --json (test_serve)."""
     page.goto(f"{server}/design")
+    assert page.locator("nav a.here").inner_text() == "designs"
     page.locator("#blocks").fill("9")
     page.locator("#go").click()
     page.wait_for_function("['done', 'failed', 'error'].includes(document.body.dataset.state)", timeout=60e3)
@@ -273,6 +274,10 @@ def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, serve
     then the smallest design (one finger, one forward solve) runs as a job with its progress, and the table
     shows the job's answer as the API gives it (itself the CLI's --json: test_serve)."""
     page.goto(f"{server}/design-gripper")
+    # the one nav bar softbot.js puts on every page: every page linked, this one marked
+    hrefs = page.locator("nav a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
+    assert hrefs == ["/chain", "/frame", "/walk", "/grasp", "/sweep", "/design", "/design-gripper"]
+    assert page.locator("nav a.here").get_attribute("href") == "/design-gripper"
     small = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1"}
     for name, value in {**small, "safety": "0.9"}.items():
         page.locator(f"#{name}").fill(value)

@@ -116,11 +116,35 @@ const softbot = (() => {
     if (!(flags || []).length) el.innerHTML = "<li class='none'>no flags: inside the model's validity</li>";
   }
 
+  // The explorer's pages, in the nav bar's order (app.py's PAGES serves them).
+  const PAGES = [["/chain", "blocks & chains"], ["/frame", "frame robots"], ["/walk", "walking robots"],
+                 ["/grasp", "grippers"], ["/sweep", "sweeps"], ["/design", "designs"],
+                 ["/design-gripper", "gripper designs"]];
+
+  // the one nav bar, put first in the body by each page (a script at the body's start: the page's own
+  // scripts find #roundtrip), the page shown marked "here"
+  function nav() {
+    const el = document.createElement("nav");
+    const here = location.pathname.replace(/\/+$/, "") || "/chain";
+    for (const [href, name] of PAGES) {
+      const a = document.createElement("a");
+      a.href = href;
+      a.textContent = name;
+      if (href === here) a.className = "here";
+      el.appendChild(a);
+    }
+    const rt = document.createElement("span");
+    rt.className = "rt";
+    rt.innerHTML = 'round trip <span id="roundtrip">-</span>';
+    el.appendChild(rt);
+    document.body.prepend(el);
+  }
+
   function debounce(fn, ms) {
     let t = null;
     return (...a) => { clearTimeout(t); t = setTimeout(() => fn(...a), ms); };
   }
 
-  return {ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, reasonText,
+  return {nav, ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, reasonText,
           debounce};
 })();
