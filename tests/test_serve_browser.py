@@ -130,7 +130,11 @@ def test_chain_page_shows_the_cli_numbers_and_flags(page, server, capsys):
         "⚑ voltage_above_calibrated: 3.5 kV (limit 2.8 kV)"
     assert page.locator("#field-flags [data-flag=above_breakdown]").inner_text() == \
         f"⚑ above_breakdown: {shown(bd['value'] * 1e-6)} V/µm (limit 80 V/µm)"
-    assert "against 80 V/µm" in page.locator("#flags li[data-flag=above_breakdown]").inner_text()
+    listed = page.locator("#flags li[data-flag=above_breakdown]").inner_text()
+    assert "against 80 V/µm" in listed
+    # its reason in the same unit as its numbers, not SI (the answer's value and limit stay SI)
+    assert f"film_field = {shown(bd['value'] * 1e-6)} V/µm, must be <= breakdown_field = 80 V/µm" in listed
+    assert "V/m" not in listed.replace("V/µm", "")
     shot(page, "chain-flags")
 
 
@@ -252,6 +256,7 @@ def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys
     """The design page's refusal (found before any search: cheap) is the command's line, beside its field;
     its answers are the command's --json (test_serve)."""
     page.goto(f"{server}/design")
+    assert page.locator("nav a.here").inner_text() == "designs"
     page.locator("#blocks").fill("9")
     page.locator("#go").click()
     page.wait_for_function("['done', 'failed', 'error'].includes(document.body.dataset.state)", timeout=60e3)
@@ -262,6 +267,44 @@ def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys
     slot = page.locator(".field-error[data-fields~='--blocks']")
     assert slot.is_visible() and slot.inner_text() == line
     shot(page, "design-bad-field")
+
+
+def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, server, capsys):
+    """The gripper design page: a bad field is refused with the command's line beside it (before any search);
+    then the smallest design (one finger, one forward solve) runs as a job with its progress, and the table
+    shows the job's answer as the API gives it (itself the CLI's --json: test_serve)."""
+    page.goto(f"{server}/design-gripper")
+    # the one nav bar softbot.js puts on every page: every page linked, this one marked
+    hrefs = page.locator("nav a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
+    assert hrefs == ["/chain", "/frame", "/walk", "/grasp", "/sweep", "/design", "/design-gripper"]
+    assert page.locator("nav a.here").get_attribute("href") == "/design-gripper"
+    small = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1"}
+    for name, value in {**small, "safety": "0.9"}.items():
+        page.locator(f"#{name}").fill(value)
+    page.locator("#go").click()
+    assert settled(page, state=("done", "failed", "error")) == "failed"
+    capsys.readouterr()
+    assert main(["design", "gripper", "--safety", "0.9"]) == 2
+    line = capsys.readouterr().err.strip()
+    slot = page.locator(".field-error[data-fields~='--safety']")
+    assert slot.is_visible() and slot.inner_text() == line
+    assert page.locator("input.bad").input_value() == "0.9"
+    page.locator("#safety").fill("1.1")
+    page.locator("#go").click()
+    assert settled(page, state=("done", "failed", "error")) == "done"
+    assert page.locator(".field-error:visible").count() == 0
+    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastJob')}").json()
+    assert job["state"] == "done" and job["progress"] == 1
+    (d,) = job["result"]["answer"]["designs"]
+    row = page.locator("#designs tbody tr")
+    assert row.count() == 1 and row.locator("td.ids").inner_text() == "36,36"
+    assert row.locator("td.force").inner_text() == shown(d["grasp_force_N"])
+    assert row.locator("td.margin").inner_text() == shown(100 * d["margin"])
+    for f in d["flags"]:  # each of the design's flags beside its force
+        assert row.locator(f"td.flags [data-flag='{f['name']}']").count() == 1
+    print(f"gripper design shown: {d['ids']} x{d['fingers']} at {d['voltage_kV']} kV, "
+          f"{d['grasp_force_N']:.4g} N against {d['required_force_N']:.4g} N required")
+    shot(page, "design-gripper")
 
 
 def test_grasp_page(page, server, capsys):
