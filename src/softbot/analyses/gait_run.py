@@ -32,26 +32,23 @@ def _observed(s: wk.WalkingState) -> tuple[Any, Any]:
 FULL_CYCLES = 10  # measured cycles whose whole state is kept (trajectories, the small-deflection check)
 
 
-def _run(sys_: wk.WalkingSystem, q0: Any, com: Any, solver: wk.MoreauJean, n_transient: int, n_measure: int,
-         n_full: int, saves: int):
-    """The run in three scans over saves (one compiled step): the transient, saved nothing; the
+def _run(sys_: wk.WalkingSystem, q0: Any, com: Any, solver: wk.MoreauJean, steps: Any, n_transient: Any,
+         n_measure: int, n_full: int, saves: int):
+    """The run in three loops over saves (one compiled step): the transient, saved nothing; the
     measured cycles before the last ``n_full``, the feet's slip and the centre of mass at every save;
     the last ``n_full`` cycles, the whole state (q, contact) too. ``s1`` is the state where the
-    transient ends (flights reset there). Each phase's outputs are the scans' own stacked outputs:
-    a buffer carried through one scan and written with a select at every save costs more than the
-    8 steps between saves (the run was 2-3x slower that way)."""
+    transient ends (flights reset there). Each measured phase's outputs are its scan's own stacked
+    outputs: a buffer carried through one scan and written with a select at every save costs more than
+    the 8 steps between saves (the run was 2-3x slower that way). The steps per cycle (``steps``, of
+    which ``solver.steps_per_cycle`` is ignored) and the transient's cycles are traced counts, so one
+    compiled run serves every time step and transient of a batch shape (a peak's half-step rerun, a
+    design that needs a finer step, a shorter transient): each was a compilation of its own."""
     s0 = wk.init_fn(sys_, q0)
-    ops = wk.operators(sys_, solver)
-    inner = solver.steps_per_cycle // saves
-
-    def one(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, None]:
-        return wk.step_fn(sys_, s, solver, ops), None
+    ops = wk.operators(sys_, solver, steps)
+    inner = steps // saves
 
     def cycle_part(s: wk.WalkingState) -> wk.WalkingState:
-        return jax.lax.scan(one, s, None, length=inner)[0]
-
-    def quiet(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, None]:
-        return cycle_part(s), None
+        return jax.lax.fori_loop(0, inner, lambda _, x: wk.step_fn(sys_, x, solver, ops), s)
 
     def seen(s: wk.WalkingState, _: None) -> tuple[wk.WalkingState, Any]:
         s = cycle_part(s)
@@ -61,22 +58,23 @@ def _run(sys_: wk.WalkingSystem, q0: Any, com: Any, solver: wk.MoreauJean, n_tra
         s = cycle_part(s)
         return s, (s.q, s.in_contact)  # the slip and the centre of mass follow from q (``_gait``)
 
-    s, _ = jax.lax.scan(quiet, s0, None, length=n_transient * saves)
-    if n_transient > 0:  # flights are measured from the transient's end
-        s = dataclasses.replace(s, flight_run=jnp.zeros_like(s.flight_run),
-                                longest_body_flight=jnp.zeros_like(s.longest_body_flight))
+    s = jax.lax.fori_loop(0, n_transient * saves, lambda _, x: cycle_part(x), s0)
+    reset = n_transient > 0  # flights are measured from the transient's end
+    s = dataclasses.replace(s, flight_run=jnp.where(reset, jnp.zeros_like(s.flight_run), s.flight_run),
+                            longest_body_flight=jnp.where(reset, jnp.zeros_like(s.longest_body_flight),
+                                                          s.longest_body_flight))
     s1 = s
     s, part = jax.lax.scan(seen, s, None, length=(n_measure - n_full) * saves)
     s2, hist = jax.lax.scan(whole, s, None, length=n_full * saves)
     return s1, s2, part, hist, wk.energy(sys_, s1), wk.energy(sys_, s2)
 
 
-@partial(jax.jit, static_argnames=("solver", "n_transient", "n_measure", "n_full", "saves"))
-def _run_many(sys_b: wk.WalkingSystem, q0s: Any, coms: Any, solver: wk.MoreauJean, n_transient: int,
+@partial(jax.jit, static_argnames=("solver", "n_measure", "n_full", "saves"))
+def _run_many(sys_b: wk.WalkingSystem, q0s: Any, coms: Any, steps: Any, n_transient: Any, solver: wk.MoreauJean,
               n_measure: int, n_full: int, saves: int):
     """``_run`` of a batch of systems (leading axis), one compiled vmap: compiled once per batch shape
-    and settings, not traced again for every batch."""
-    return jax.vmap(lambda s, q0, com: _run(s, q0, com, solver, n_transient, n_measure, n_full, saves))(
+    and measured length, not traced again for every batch, time step or transient."""
+    return jax.vmap(lambda s, q0, com: _run(s, q0, com, solver, steps, n_transient, n_measure, n_full, saves))(
         sys_b, q0s, coms)
 
 
@@ -91,13 +89,21 @@ _COMPILING = threading.Lock()
 
 def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_measure: int, n_full: int) -> Any:
     """``_run_many`` compiled for batches shaped like ``args`` (kept: compiled once per shape and
-    settings in a process), so that the batches' threads call one executable."""
+    measured length in a process), so that the batches' threads call one executable; it is called as
+    ``run(*args, steps, n_transient)`` (``_counts``)."""
+    solver = dataclasses.replace(solver, steps_per_cycle=SAVES)  # the steps are a traced argument
     leaves, tree = jax.tree_util.tree_flatten(args)
-    key = (tree, tuple((np.shape(x), np.result_type(x)) for x in leaves), solver, n_transient, n_measure, n_full)
+    key = (tree, tuple((np.shape(x), np.result_type(x)) for x in leaves), solver, n_measure, n_full)
     with _COMPILING:  # batches of threads side by side (softbot.studies.engines.sweep) compile it once
         if key not in _COMPILED:
-            _COMPILED[key] = _run_many.lower(*args, solver, n_transient, n_measure, n_full, SAVES).compile()
+            _COMPILED[key] = _run_many.lower(*args, *_counts(solver.steps_per_cycle, n_transient), solver,
+                                             n_measure, n_full, SAVES).compile()
         return _COMPILED[key]
+
+
+def _counts(steps: int, n_transient: int) -> tuple[Any, Any]:
+    """The traced counts of ``_run_many``: steps per cycle and transient cycles."""
+    return jnp.asarray(steps, jnp.int64), jnp.asarray(n_transient, jnp.int64)
 
 
 def cores() -> int:
@@ -145,7 +151,8 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
 
     def one_batch(k: int) -> Any:
         n = min(size, len(items) - starts[k])
-        res = jax.device_get(run(*(first if k == 0 else batch_args(starts[k]))))
+        res = jax.device_get(run(*(first if k == 0 else batch_args(starts[k])),
+                                 *_counts(solver.steps_per_cycle, n_cyc - n_meas)))
         return jax.tree_util.tree_map(lambda x: x[:n], res)
 
     if len(starts) == 1 or workers == 1:

@@ -224,8 +224,11 @@ class MoreauJean:
     iterations: int = static_field(default=10)
 
 
-def operators(system: WalkingSystem, solver: MoreauJean) -> StepOperators:
-    h = 2.0 * math.pi / system.omega / solver.steps_per_cycle
+def operators(system: WalkingSystem, solver: MoreauJean, steps: Array | None = None) -> StepOperators:
+    """The step's operators at ``solver.steps_per_cycle`` steps per drive period, or at ``steps`` (a
+    traced count: one compiled run serves every time step, softbot.analyses.gait_run)."""
+    n = solver.steps_per_cycle if steps is None else steps
+    h = 2.0 * math.pi / system.omega / n
     Mh = solver.scheme.iteration_matrix(system, h)
     W = jnp.concatenate([system.Wn, system.Wt], axis=0)
     if Mh.ndim == 1:  # a diagonal (modal) structure: everything smooth is elementwise
