@@ -294,6 +294,14 @@ def read_walk(path: str, sets: dict[str, str], request: WalkRequest) -> tuple[Wa
                               trajectories=request.trajectories)
 
 
+def check_walk_counts(cycles: int | None, steps: int | None) -> None:
+    """``--cycles`` and ``--steps`` of a walk, refused in one line before any work (the CLI and the explorer)."""
+    if cycles is not None and not 2 <= cycles <= 100_000:
+        raise InputError("--cycles", f"must be a whole number from 2 to 100000, got {cycles}")
+    if steps is not None and not 20 <= steps <= 100_000:
+        raise InputError("--steps", f"must be a whole number from 20 to 100000, got {steps}")
+
+
 def read_drive(freq: str | None, voltage: str | None, amplitude: str | None,
                unit: str) -> tuple[np.ndarray | None, float | None]:
     """``--freq`` and ``--voltage`` or ``--amplitude`` of ``softbot walk`` (and the explorer's) for an actuator

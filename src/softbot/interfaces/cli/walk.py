@@ -45,10 +45,9 @@ def _check(args: argparse.Namespace) -> None:
         raise InputError("--animate", f"{args.animate!r} must end in .gif")
     if args.magnify is not None and not args.magnify > 0:
         raise InputError("--magnify", f"must be positive, got {args.magnify}")
-    if args.cycles is not None and not 2 <= args.cycles <= 100_000:
-        raise InputError("--cycles", f"must be a whole number from 2 to 100000, got {args.cycles}")
-    if args.steps is not None and not 20 <= args.steps <= 100_000:
-        raise InputError("--steps", f"must be a whole number from 20 to 100000, got {args.steps}")
+    from softbot.robotfile.walker import check_walk_counts
+
+    check_walk_counts(args.cycles, args.steps)
 
 
 def run(args: argparse.Namespace) -> int:

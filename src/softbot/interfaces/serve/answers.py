@@ -82,13 +82,10 @@ def _sets(fields: Fields) -> list[str]:
 
 
 def _int(fields: Fields, name: str, field: str, default: int | None) -> int | None:
+    from softbot.interfaces.design_readers import whole
+
     v = _text(fields, name)
-    if v is None:
-        return default
-    try:
-        return int(v)
-    except ValueError:
-        raise InputError(field, f"must be a whole number, got {v!r}") from None
+    return default if v is None else whole(v, field)
 
 
 def _block_overrides(fields: Fields) -> dict[str, float]:
@@ -244,16 +241,13 @@ def walk(path: Path, fields: Fields, progress: Callable[[float, str], None] | No
 
     from softbot.analyses import gait
     from softbot.robotfile.document import kind_name, load_robot_file, with_values
-    from softbot.robotfile.walker import read_drive
+    from softbot.robotfile.walker import check_walk_counts, read_drive
     from softbot.studies.kinds.walk_answers import load
 
     tell = progress or (lambda f, t: None)
     cycles = _int(fields, "cycles", "--cycles", None)
     steps = _int(fields, "steps", "--steps", None)
-    if cycles is not None and not 2 <= cycles <= 100_000:
-        raise InputError("--cycles", f"must be a whole number from 2 to 100000, got {cycles}")
-    if steps is not None and not 20 <= steps <= 100_000:
-        raise InputError("--steps", f"must be a whole number from 20 to 100000, got {steps}")
+    check_walk_counts(cycles, steps)
     doc = with_values(load_robot_file(path), parse_sets(_sets(fields)))
     if kind_name(doc) != "walker":  # decided where the file is read (robotfile.document.kind_name)
         raise InputError("walk", f"{path.name} has no [walk] table: it is not a walking robot")

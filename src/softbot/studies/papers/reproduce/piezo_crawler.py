@@ -24,6 +24,7 @@ import numpy as np
 
 from softbot.analyses import gait
 from softbot.frictiondata import get_friction
+from softbot.results import Flag
 from softbot.studies.engines.memo import Memo
 from softbot.studies.papers import crawler_identify as ci
 from softbot.studies.papers import crawler_studies as cs
@@ -48,12 +49,13 @@ def outside(gaits: Iterable[gait.Gait]) -> str:
 
 
 def _row(quantity: str, paper: float | None, value: float | None, unit: str, tol: str, ok: bool | None,
-         note: str, gaits: Iterable[gait.Gait], uncertainty: float | None = None) -> Row:
+         note: str, gaits: Iterable[gait.Gait], uncertainty: float | None = None,
+         alternatives: tuple[float, ...] = ()) -> Row:
     out = outside(gaits)
     if out:
         return Row(quantity, paper, value, unit, tol, None, f"outside the model ({out}): no verdict. " + note,
-                   uncertainty=uncertainty)
-    return Row(quantity, paper, value, unit, tol, ok, note, uncertainty=uncertainty)
+                   uncertainty=uncertainty, alternatives=alternatives)
+    return Row(quantity, paper, value, unit, tol, ok, note, uncertainty=uncertainty, alternatives=alternatives)
 
 
 def run(memo: Memo | None = None) -> list[Row]:
@@ -89,8 +91,7 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
                                                                       np.full(len(cs.PEAK_FREQS), 120.0)))), p)
     pk = curve.gaits[curve.peak]
     ties = [curve.gaits[i] for i in curve.tied_peaks]
-    tie_flags = [f for f in curve.flags if f.name == "peak_ambiguous"]
-    row = _row(
+    rows.append(_row(
         "speed peak of the prototype at 120 V (the identification's fact)", 240.0, pk.frequency_hz, "Hz", "±10 Hz",
         abs(pk.frequency_hz - 240.0) <= 10.0,
         f"{1e3 * pk.speed:.4g} ± {1e3 * pk.speed_sem:.2g} mm/s there; window {cs.PEAK_FREQS[0]:g}-"
@@ -98,10 +99,9 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
         + ("; no peak in window" if curve.peak_at_edge else "")
         + "".join(f"; the peak at {g.frequency_hz:g} Hz ({1e3 * g.speed:.4g} ± {1e3 * g.speed_sem:.2g} mm/s) ties with "
                   "it within two standard errors: which is the fastest is not determined" for g in ties),
-        [pk] + ([] if not curve.peak_at_edge else [_edge(pk)])
-        + [dataclasses.replace(pk, flags=tuple(tie_flags))] * bool(tie_flags),
-    )
-    rows.append(dataclasses.replace(row, alternatives=tuple(g.frequency_hz for g in ties)))
+        [pk, _carrying(pk, [f for f in curve.flags if f.name in ("peak_at_edge", "peak_ambiguous")])],
+        alternatives=tuple(g.frequency_hz for g in ties),
+    ))
     g240 = gait.walk(robot, frequency=240.0, amplitude=120.0, prepared=p, check_dt=True)
     v240 = 1e3 * g240.speed
     rows.append(_row(
@@ -175,7 +175,8 @@ def design_rows(memo: Memo | None = None) -> list[Row]:
     legs = cs.leg_study(120.0, body, memo)
     grid = legs["speed"]
     falls = [bool(np.all(np.diff(grid[k]) < 0)) for k in range(len(cs.LEGS_MM))]
-    edges = [_edge(g) for g, e in zip(legs["peak_gaits"], legs["at_edge"].ravel(), strict=True) if e]
+    edges = [_carrying(g, [gait.peak_at_edge_flag(g.frequency_hz, "Hz")])
+             for g, e in zip(legs["peak_gaits"], legs["at_edge"].ravel(), strict=True) if e]
     rows.append(_row(
         "leg-angle trend: speed falls as the angle grows (per leg length)", None, float(sum(falls)), "of 4",
         "all 4", all(falls),
@@ -187,11 +188,10 @@ def design_rows(memo: Memo | None = None) -> list[Row]:
     return rows
 
 
-def _edge(g: gait.Gait) -> gait.Gait:
-    """A stand-in gait carrying ``peak_at_edge`` (the row's number is no peak in the window)."""
-    import dataclasses
-
-    return dataclasses.replace(g, flags=(gait.peak_at_edge_flag(g.frequency_hz, "Hz"),))
+def _carrying(g: gait.Gait, flags: Iterable[Flag]) -> gait.Gait:
+    """A stand-in gait carrying a search's own ``flags`` (``peak_at_edge``: the row's number is no peak in
+    the window; ``peak_ambiguous``: another peak ties with it), for ``outside``."""
+    return dataclasses.replace(g, flags=tuple(flags))
 
 
 def _dev(spike: int) -> float:
