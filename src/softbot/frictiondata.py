@@ -72,3 +72,32 @@ def get_friction(name: str) -> FrictionPair:
     if name not in entries:
         raise InputError("friction", f"unknown friction pair {name!r}; known: {', '.join(sorted(entries))}")
     return entries[name]
+
+
+def foot_coefficients(name: str, kinetic_ratio: float, field: str,
+                      angle: tuple[str, float] | None = None) -> tuple[tuple[float, float, float, float], str]:
+    """A foot's (static forward, static backward, kinetic forward, kinetic backward) coefficients of
+    the entry ``name``, and its source; a kinetic coefficient the entry does not state is
+    ``kinetic_ratio`` times the static one (the robot file's assumption, stated there).
+
+    ``field`` is the robot-file field refusals name. ``angle`` (its field, degrees): the entry was chosen
+    by a spike angle (``name`` = family + ``_NNdeg``), so a missing one lists the angles measured for its
+    family, named on the angle's field."""
+    try:
+        pair = get_friction(name)
+    except InputError as exc:
+        if angle is None:
+            raise InputError(field, exc.message) from None
+        angle_field, deg = angle
+        fam = name.rsplit("_", 1)[0]
+        k = len(fam) + 1
+        have = sorted(int(n[k:-3]) for n in friction_names()
+                      if n.startswith(f"{fam}_") and n.endswith("deg") and n[k:-3].isdigit())
+        raise InputError(angle_field, f"no measured friction for {deg:g} deg; measured: "
+                         f"{', '.join(str(h) for h in have) or 'none'} deg") from None
+    sf, sb = pair.mu_static_forward, pair.mu_static_backward
+    if sf is None or sb is None:
+        raise InputError(field, f"{name} has no static forward/backward coefficients")
+    kf = pair.mu_kinetic_forward if pair.mu_kinetic_forward is not None else kinetic_ratio * sf
+    kb = pair.mu_kinetic_backward if pair.mu_kinetic_backward is not None else kinetic_ratio * sb
+    return (sf, sb, kf, kb), pair.source

@@ -62,7 +62,7 @@ import numpy as np
 from softbot import validity
 from softbot.components import piezo_patch as pp
 from softbot.errors import InputError
-from softbot.frictiondata import friction_names, get_friction
+from softbot.frictiondata import foot_coefficients
 from softbot.laws.contact import contact_law_of
 from softbot.laws.waveforms import waveform_of
 from softbot.models.actuators import pair_vector, patch_load
@@ -98,43 +98,31 @@ class WalkSpec(Strict):
 
 
 # ------------------------------------------------------------------------------------ the robot
-def _foot(i: int, f: FootSpec, q: Quantities) -> Foot:
+def _friction_choice(i: int, f: FootSpec, q: Quantities) -> tuple[str, float, tuple[str, float] | None]:
+    """A foot's friction entry name (a [parameters] name holding one resolved; a spike angle picks
+    the family's ``_NNdeg`` entry), its kinetic ratio, and the angle that picked the entry."""
     where = f"feet[{i}]"
     ref = q.parameters.get(f.friction)  # friction = "pads" with [parameters] pads = "<entry>"
     name = ref if isinstance(ref, str) else f.friction
+    angle = None
     if f.spike_angle is not None:
         deg = math.degrees(q(f.spike_angle, "angle", f"{where}.spike_angle"))
-        name = f"{name}_{round(deg):d}deg"
         if abs(deg - round(deg)) > 1e-6:
             raise InputError(f"{where}.spike_angle", f"measured only at whole angles, got {deg:g} deg")
-    try:
-        pair = get_friction(name)
-    except InputError as exc:
-        if f.spike_angle is not None:
-            fam = name.rsplit("_", 1)[0]
-            k = len(fam) + 1
-            have = sorted(int(n[k:-3]) for n in friction_names()
-                          if n.startswith(f"{fam}_") and n.endswith("deg") and n[k:-3].isdigit())
-            raise InputError(f"{where}.spike_angle", f"no measured friction for {deg:g} deg; measured: "
-                             f"{', '.join(str(h) for h in have) or 'none'} deg") from None
-        raise InputError(f"{where}.friction", exc.message) from None
+        name, angle = f"{name}_{round(deg):d}deg", (f"{where}.spike_angle", deg)
     kr = q(f.kinetic_ratio, "dimensionless", f"{where}.kinetic_ratio")
     if not 0 < kr <= 1:
         raise InputError(f"{where}.kinetic_ratio", f"must lie in (0, 1], got {kr:g}")
-    sf, sb = pair.mu_static_forward, pair.mu_static_backward
-    if sf is None or sb is None:
-        raise InputError(f"{where}.friction", f"{name} has no static forward/backward coefficients")
-    kf = pair.mu_kinetic_forward if pair.mu_kinetic_forward is not None else kr * sf
-    kb = pair.mu_kinetic_backward if pair.mu_kinetic_backward is not None else kr * sb
-    return Foot(node=f.node, friction_name=name, mu=(sf, sb, kf, kb), source=pair.source)
+    return name, kr, angle
 
 
 def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str = "") -> WalkingRobot:
     """The walking robot of a validated frame document (``model`` assembled from it).
 
-    The reading goes down the layers once: the file's tables and their units first, then what they
-    mean on the model (the feet on their nodes, the actuator's load vector), the engine's values
-    (contact law, waveform), the frequency's envelope, and last the feet's measured friction."""
+    The reading goes down the layers once: the file's tables and their units first (the feet's
+    friction choices too), then what they mean on the model (the feet on their nodes, the actuator's
+    load vector), the engine's values (contact law, waveform), the frequency's envelope, and last the
+    feet's measured friction."""
     if kind_name(doc) != "walker":
         raise InputError("walk", "this robot file has no [walk] table (actuator, amplitude, frequency)")
     acts = [validate(ActuatorSpec, a, f"actuators[{i}]") for i, a in enumerate(doc.get("actuators", []))]
@@ -164,25 +152,30 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
     if not jh > 0:
         raise InputError("walk.jump_height", "must be positive")
     bonded = _bonded(act, doc, q) if patch else None
+    choices = [_friction_choice(i, f, q) for i, f in enumerate(feet_specs)]
     _stand(model, [f.node for f in feet_specs])
     where = f"actuators.{act.name}"
     patch_info = None
-    if bonded is not None:
+    if bonded is None:
+        vec = pair_vector(model, act.between, f"{where}.between")
+    else:
         pt, base, width, thickness = bonded
         vec = patch_load(model, act.between[0], act.between[1], pt, base, width, thickness, act.side,
                          2 * math.pi * freq, where)
         c = pp.piezo_constants(str(act.material))
         patch_info = {"thickness": float(pt.thickness), "coercive_field": c["coercive_field"],
                       "material": act.material, "d31": c["d31"], "Y": c["Y"]}
-    else:
-        vec = pair_vector(model, act.between, f"{where}.between")
     settings = WalkSettings(elastic_modes=ws.elastic_modes, contact=contact_law_of(ws.contact, e, kc),
                             cycles=ws.cycles, measure_cycles=ws.measure_cycles, steps_per_cycle=ws.steps_per_cycle)
+    waveform = waveform_of(ws.waveform)
     validity.FRAME.check({"drive_frequency": freq}, {"drive_frequency": "walk.frequency"})
-    feet = tuple(_foot(i, f, q) for i, f in enumerate(feet_specs))  # last: the measured friction data
+    feet = []  # last: the measured friction data
+    for i, (f, (fname, kr, angle)) in enumerate(zip(feet_specs, choices, strict=True)):
+        mu, source = foot_coefficients(fname, kr, f"feet[{i}].friction", angle)
+        feet.append(Foot(node=f.node, friction_name=fname, mu=mu, source=source))
     return WalkingRobot(
         name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit="V" if patch else "N",
-        frequency=freq, waveform=waveform_of(ws.waveform), feet=feet, settings=settings, jump_height=jh,
+        frequency=freq, waveform=waveform, feet=tuple(feet), settings=settings, jump_height=jh,
         patch=patch_info,
     )
 
@@ -281,17 +274,32 @@ MAX_FREQUENCIES = 2000
 
 def read_walk(path: str, sets: dict[str, str], request: WalkRequest) -> tuple[WalkingRobot, WalkOptions]:
     """A walking robot file with ``sets`` applied and the request read against it; each refusal names
-    its flag or field (the file must be a walking robot's: a frame with a ``[walk]`` table)."""
-    if request.voltage is not None and request.amplitude is not None:
-        raise InputError("--voltage", "give --voltage or --amplitude, not both")
+    its flag or field (the file must be a walking robot's: a frame with a ``[walk]`` table).
+
+    The request is read before the robot is assembled (its amplitude's unit from the actuator the file
+    names), so a mistyped flag is refused before the minute-long modal basis; the drive frequencies'
+    envelope is the walk's own check (``softbot.studies.kinds.walk_answers.walk``)."""
+    check_walk_counts(request.cycles, request.steps_per_cycle)
     doc = with_values(load_robot_file(path), sets)
     if kind_name(doc) != "walker":
         raise InputError("walk", f"{path} has no [walk] table: it is not a walking robot")
+    freqs, amp = parse_drive(request.freq, request.voltage, request.amplitude, drive_unit(doc))
     robot = load_walking_robot(doc)
-    freqs, amp = read_drive(request.freq, request.voltage, request.amplitude, robot.amplitude_unit)
     return robot, WalkOptions(frequencies=freqs, amplitude=robot.amplitude if amp is None else amp,
                               cycles=request.cycles, steps_per_cycle=request.steps_per_cycle,
                               trajectories=request.trajectories)
+
+
+def drive_unit(doc: dict[str, Any]) -> str:
+    """The unit of the drive amplitude: "V" where ``walk.actuator`` names a piezo patch, else "N" (a
+    force pair); read from the raw document (``load_walker`` validates the tables themselves)."""
+    walk = doc.get("walk")
+    name = walk.get("actuator") if isinstance(walk, dict) else None
+    acts = doc.get("actuators")
+    for a in acts if isinstance(acts, list) else []:
+        if isinstance(a, dict) and a.get("name") == name:
+            return "V" if a.get("kind") == "piezo_patch" else "N"
+    return "N"
 
 
 def check_walk_counts(cycles: int | None, steps: int | None) -> None:
@@ -302,11 +310,28 @@ def check_walk_counts(cycles: int | None, steps: int | None) -> None:
         raise InputError("--steps", f"must be a whole number from 20 to 100000, got {steps}")
 
 
+def check_frequencies(freqs: np.ndarray | None) -> None:
+    """Drive frequencies (``--freq``) in the frame's envelope (``softbot.validity``), at most ``MAX_FREQUENCIES``."""
+    if freqs is None:
+        return
+    validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
+    if freqs.size > MAX_FREQUENCIES:
+        raise InputError("--freq", f"{freqs.size} frequencies; at most {MAX_FREQUENCIES}")
+
+
 def read_drive(freq: str | None, voltage: str | None, amplitude: str | None,
                unit: str) -> tuple[np.ndarray | None, float | None]:
     """``--freq`` and ``--voltage`` or ``--amplitude`` of ``softbot walk`` (and the explorer's) for an actuator
     driven in ``unit`` ("V" or "N"): the drive frequencies (one, or a range, each in the frame's envelope, at
     most ``MAX_FREQUENCIES``) and the amplitude, each None where not given (the file's)."""
+    freqs, amp = parse_drive(freq, voltage, amplitude, unit)
+    check_frequencies(freqs)
+    return freqs, amp
+
+
+def parse_drive(freq: str | None, voltage: str | None, amplitude: str | None,
+                unit: str) -> tuple[np.ndarray | None, float | None]:
+    """``read_drive`` without the frequencies' envelope (``check_frequencies``)."""
     from softbot.units import parse_quantity, parse_range
 
     if voltage is not None and amplitude is not None:
@@ -316,9 +341,6 @@ def read_drive(freq: str | None, voltage: str | None, amplitude: str | None,
         freqs = parse_range(freq, "frequency", "--freq")
         if freqs.size == 0:
             raise InputError("--freq", f"no frequencies in {freq!r}")
-        validity.FRAME.check({"drive_frequency": freqs}, {"drive_frequency": "--freq"})
-        if freqs.size > MAX_FREQUENCIES:
-            raise InputError("--freq", f"{freqs.size} frequencies; at most {MAX_FREQUENCIES}")
     text, field = (voltage, "--voltage") if voltage is not None else (amplitude, "--amplitude")
     if text is None:
         return freqs, None

@@ -39,15 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
-    """The flags that need no robot, refused in one line before any work."""
+    """The flags that need no robot, refused in one line before any work (``--cycles`` and ``--steps``
+    are the walk request's: ``softbot.robotfile.walker.read_walk`` refuses them first)."""
     check_png_path(args.plot)
     if args.animate is not None and not args.animate.lower().endswith(".gif"):
         raise InputError("--animate", f"{args.animate!r} must end in .gif")
     if args.magnify is not None and not args.magnify > 0:
         raise InputError("--magnify", f"must be positive, got {args.magnify}")
-    from softbot.robotfile.walker import check_walk_counts
-
-    check_walk_counts(args.cycles, args.steps)
 
 
 def run(args: argparse.Namespace) -> int:

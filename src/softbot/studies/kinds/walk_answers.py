@@ -20,7 +20,7 @@ from softbot.analyses import gait
 from softbot.analyses.gait import Gait, SpeedCurve
 from softbot.errors import InputError
 from softbot.models.walker import WalkingRobot
-from softbot.robotfile.walker import WalkOptions, WalkRequest, load_walking_robot, read_walk
+from softbot.robotfile.walker import WalkOptions, WalkRequest, check_frequencies, load_walking_robot, read_walk
 from softbot.robotfile.walker import free_document as free_document  # callers import it from here
 
 load = load_walking_robot  # the name callers use (crawler_studies, demo_crawler, benchmarks)
@@ -114,7 +114,9 @@ _drawing = gait.drawing  # the module's, under a name the dataclass's ``gait`` f
 
 def walk(robot: WalkingRobot, options: WalkOptions) -> Walked:
     """The walking robot at its drive or over ``options.frequencies``: one gait (rerun with half the
-    time step) or a speed curve whose peak is checked the same way."""
+    time step) or a speed curve whose peak is checked the same way (frequencies outside the frame's
+    envelope refused first)."""
+    check_frequencies(options.frequencies)
     p = gait.prepare(robot)
     measure = gait.measured_cycles(robot, options.cycles)
     f_list = np.array([robot.frequency]) if options.frequencies is None else np.asarray(options.frequencies)
