@@ -48,6 +48,16 @@ def test_a_transient_that_has_not_settled_is_flagged_and_noise_sets_the_standard
     assert gs.dt_sensitivity(1e-15, -1e-15, 240.0) < 1e-5
 
 
+def test_one_measured_cycle_is_never_read_as_settled():
+    """One cycle has no running mean to compare with its mean: settling is unknown, so flagged."""
+    st = gs.cycle_stats(np.array([2e-3]), 240.0)
+    assert st.mean == 2e-3 and st.cycle_sensitivity == np.inf and not st.cycle_sensitivity <= gs.TOL
+    flag = gs.not_converged(st.cycle_sensitivity, 0.0, st.cycles)
+    assert flag is not None and flag.value == 1 and "cannot be checked" in flag.reason
+    two = gs.cycle_stats(np.array([2e-3, 2e-3]), 240.0)  # two equal cycles: checked, and settled
+    assert two.cycle_sensitivity < 1e-12 and gs.not_converged(two.cycle_sensitivity, 0.0, 2) is None
+
+
 # ---- the engine: a periodic stick-slip gait holds, a hopping one that moves is flagged
 
 def test_periodic_stick_slip_is_not_flagged():

@@ -71,7 +71,8 @@ def cycle_stats(per_cycle: np.ndarray, frequency: float) -> CycleStats:
     half_mean = float(np.mean(v[:half])) if n else 0.0
     # the running mean after SHORT cycles (what softbot used to average over) and after half of them
     shorter = [float(np.mean(v[:k])) for k in {SHORT, half} if 1 <= k < n]
-    sens = max((abs(x - mean) for x in shorter), default=0.0) / scale(mean, frequency)
+    # one measured cycle has no running mean to compare: its settling is unknown, never "settled"
+    sens = max(abs(x - mean) for x in shorter) / scale(mean, frequency) if shorter else math.inf
     return CycleStats(cycles=n, mean=mean, spread=spread, sem=sem, half_mean=half_mean, cycle_sensitivity=sens)
 
 
@@ -81,7 +82,12 @@ def dt_sensitivity(speed: float, speed_fine: float, frequency: float) -> float:
 
 
 def not_converged(cycle_sens: float, dt_sens: float, cycles: int) -> Flag | None:
-    """The ``not_converged`` flag where a sensitivity exceeds ``TOL`` (``dt_sens`` NaN: not checked)."""
+    """The ``not_converged`` flag where a sensitivity exceeds ``TOL`` (``dt_sens`` NaN: not checked), or
+    where fewer than two cycles were measured (``cycle_sens`` infinite: settling cannot be checked)."""
+    if not math.isfinite(cycle_sens):
+        return Flag("not_converged", cycles, 2,
+                    f"{cycles} measured cycle: whether the gait has settled cannot be checked (a running mean "
+                    "needs at least 2 measured cycles); run more cycles")
     worst = max(cycle_sens, dt_sens if math.isfinite(dt_sens) else 0.0)
     if worst <= TOL:
         return None

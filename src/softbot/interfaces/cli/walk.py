@@ -89,7 +89,7 @@ def _rows(g: Any, extra: dict[str, Any], freqs_hz: Any) -> list[list[Any]]:
         ["speed", f"{1e3 * g.speed:.4g} ± {1e3 * g.speed_sem:.2g} mm/s (mean over {g.measured_cycles} cycles "
                   f"± its standard error; cycle to cycle ±{1e3 * g.speed_spread:.2g})"],
         ["sensitivity to cycles / half time step",
-         f"{g.cycle_sensitivity:.1%} / {g.dt_sensitivity:.1%} (limit {TOL:.0%}; "
+         f"{_share(g.cycle_sensitivity)} / {_share(g.dt_sensitivity)} (limit {TOL:.0%}; "
          f"half step: {1e3 * g.speed_fine:.4g} mm/s)"],
         ["step per cycle (mean, per foot)", ", ".join(f"{1e6 * s:.3g}" for s in g.step_mean) + " um"],
         ["positive / negative step", ", ".join(f"{1e6 * a:.3g}/{1e6 * b:.3g}" for a, b in
@@ -105,6 +105,13 @@ def _rows(g: Any, extra: dict[str, Any], freqs_hz: Any) -> list[list[Any]]:
         ["free-frame modes", ", ".join(f"{f:.4g}" for f in freqs_hz[:6]) + " Hz"],
         ["time steps per cycle, modes", f"{g.steps_per_cycle}, {g.n_modes}"],
     ]
+
+
+def _share(x: float) -> str:
+    """A relative sensitivity, or why it has no value (one measured cycle; a time step not halved)."""
+    import math
+
+    return f"{x:.1%}" if math.isfinite(x) else "not checked"
 
 
 def _curve(args: argparse.Namespace, name: str, curve: Any) -> int:
