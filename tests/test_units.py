@@ -77,3 +77,42 @@ def test_parse_range_only_ever_raises_input_error(text):
 def test_parse_quantity_roundtrip(x, unit):
     factor = {"mm": 1e-3, "um": 1e-6, "m": 1.0, "cm": 1e-2, "in": 0.0254}[unit]
     assert parse_quantity(f"{x!r} {unit}", "length", "f") == pytest.approx(x * factor, rel=1e-12)
+
+
+_RACE = """
+import sys, threading, time
+from softbot.units import parse_quantity
+start = threading.Barrier(8)
+errors = []
+def parse():
+    start.wait()
+    try:
+        assert parse_quantity("1 mm", "length", "f") == 1e-3
+    except Exception as exc:
+        errors.append(repr(exc))
+def registry(delay):
+    start.wait()
+    time.sleep(delay)  # while a parse thread is still importing pint
+    try:
+        from softbot.units import ureg
+        assert ureg.Quantity(1.0, "mm").to("m").magnitude == 1e-3
+    except Exception as exc:
+        errors.append(repr(exc))
+threads = [threading.Thread(target=parse) for _ in range(4)] + [
+    threading.Thread(target=registry, args=(d,)) for d in (0.005, 0.02, 0.05, 0.1)]
+[t.start() for t in threads]
+[t.join() for t in threads]
+assert "pint" in sys.modules and "dask" not in sys.modules or sys.modules["dask"] is not None
+print(errors or "ok")
+"""
+
+
+def test_the_registry_is_made_once_when_threads_ask_for_it_at_once():
+    """A fresh process whose threads parse a unit and ask for the registry at the same moment: each gets a
+    whole pint, none a half-imported one (the explorer's first walk and chain answer once raced so)."""
+    import subprocess
+    import sys
+
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", _RACE], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr

@@ -29,24 +29,32 @@ if TYPE_CHECKING:
 
 _REGISTRY: list[pint.UnitRegistry] = []
 _REGISTRY_LOCK = threading.Lock()
+_PINT_LOCK = threading.Lock()
 
 
 def _pint() -> Any:
     """pint, imported without its dask support: pint imports dask whenever dask is installed (softbot's
     Dask sweeps install it), which costs 0.1-0.4 s on every unit parse, a refusal included, and softbot
     never makes pint quantities of dask arrays. A ``None`` in ``sys.modules`` is how the import system
-    says "not available" (``importlib.util.find_spec`` then answers None); it is taken back at once."""
-    if "pint" in sys.modules:
-        return sys.modules["pint"]
-    hide = "dask" not in sys.modules
-    if hide:
-        sys.modules["dask"] = None  # type: ignore[assignment]
-    try:
+    says "not available" (``importlib.util.find_spec`` then answers None); it is taken back at once.
+
+    Under ``_PINT_LOCK``: a thread that finds pint in ``sys.modules`` while another is still importing
+    it would get a half-made module (no ``UnitRegistry`` yet: the explorer's first walk and first chain
+    answer, in two threads of a fresh server, once failed so), so one thread imports and the others
+    wait; the ``import`` of a module another thread is importing waits for it as well."""
+    with _PINT_LOCK:
+        if "pint" not in sys.modules:
+            hide = "dask" not in sys.modules
+            if hide:
+                sys.modules["dask"] = None  # type: ignore[assignment]
+            try:
+                import pint
+            finally:
+                if hide and sys.modules.get("dask", 0) is None:
+                    del sys.modules["dask"]
         import pint
-    finally:
-        if hide and sys.modules.get("dask", 0) is None:
-            del sys.modules["dask"]
-    return pint
+
+        return pint
 
 
 def registry() -> pint.UnitRegistry:
