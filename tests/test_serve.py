@@ -291,6 +291,44 @@ def test_design_chain_job_is_the_cli_answer(client, capsys):
     assert bad["error"]["error"] == cli_error(capsys, [*argv[:4], "--blocks", "9"])
 
 
+def _workers() -> set[int]:
+    """This process's live design workers (worker.py's processes), by pid: read from /proc."""
+    import os
+
+    found = set()
+    for d in Path("/proc").glob("[0-9]*"):
+        try:
+            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (d / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == os.getpid() and b"softbot.interfaces.serve.worker" in cmd:
+            found.add(int(d.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="the worker processes are looked for in /proc")
+def test_design_chain_job_is_cancelled_and_its_search_stops(client):
+    """A design search never asks whether to stop: the job's worker process is ended by the cancel, and the
+    job says cancelled at once, not when the search would have ended (4 blocks of all 84 at free voltage: a
+    beam search of minutes)."""
+    fields = {"target": "12,0,38mm", "blocks": "4", "from": "", "top": "3"}
+    job = client.post("/api/jobs/design-chain", json=fields).json()
+    t = time.monotonic()
+    while "searching" not in job["text"] and job["state"] == "running" and time.monotonic() - t < 120:
+        time.sleep(0.1)
+        job = client.get(f"/api/jobs/{job['id']}").json()
+    assert job["state"] == "running" and "searching" in job["text"], job  # the search under way
+    assert len(_workers()) == 1
+    asked = time.monotonic()
+    assert client.delete(f"/api/jobs/{job['id']}").status_code == 200
+    job = _finish(client, job, limit=30)
+    assert job["state"] == "cancelled" and job["text"] == "cancelled" and "result" not in job
+    assert time.monotonic() - asked < 30 and _workers() == set()  # the search stopped, not left running
+    # a cancel of a finished job changes nothing
+    assert client.delete(f"/api/jobs/{job['id']}").json()["state"] == "cancelled"
+
+
 # the smallest gripper design that still screens, verifies and reports: one finger (36,36), one forward solve
 GRIPPER_ARGV = ["design", "gripper", "--from", "36", "--voltage", "0:2.8:0.2kV", "--top", "1", "--verify", "1"]
 GRIPPER_FIELDS = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1", "object_mass": "",

@@ -269,6 +269,27 @@ def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys
     shot(page, "design-bad-field")
 
 
+def test_design_page_cancels_its_search(page, server):
+    """Cancel on the design page ends the search on the server (its worker process, test_serve): the job and
+    the page say cancelled, and the page is ready for another design (4 blocks of all 84: minutes of search)."""
+    page.goto(f"{server}/design")
+    page.locator("#target").fill("12,0,38mm")
+    page.locator("#blocks").fill("4")
+    page.locator("#from").fill("")
+    page.locator("#go").click()
+    page.wait_for_function("document.getElementById('progress-text').textContent.includes('searching')",
+                           timeout=120e3)
+    assert page.locator("#go").is_disabled() and page.locator("#stop").is_enabled()
+    page.locator("#stop").click()
+    assert settled(page, timeout=30, state=("done", "failed", "cancelled")) == "cancelled"
+    assert page.locator("#progress-text").inner_text().startswith("cancelled")
+    assert page.locator("#go").is_enabled() and page.locator("#stop").is_disabled()
+    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastJob')}").json()
+    assert job["state"] == "cancelled" and "result" not in job
+    assert page.locator("#designs tbody tr").count() == 0
+    shot(page, "design-cancelled")
+
+
 def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, server, capsys):
     """The gripper design page: a bad field is refused with the command's line beside it (before any search);
     then the smallest design (one finger, one forward solve) runs as a job with its progress, and the table

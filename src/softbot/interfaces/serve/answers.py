@@ -330,12 +330,11 @@ def _targets(fields: Fields) -> list[str]:
     return [str(t).strip() for t in items if str(t).strip()]
 
 
-def design_chain(fields: Fields, progress: Callable[[float, str], None] | None = None,
-                 cancelled: Callable[[], bool] | None = None) -> dict[str, Any]:
+def design_chain(fields: Fields, progress: Callable[[float, str], None] | None = None) -> dict[str, Any]:
     """``softbot design chain --target .. [--target ..] --blocks .. --from .. --phi .. --voltage .. --custom
     --dir-scale .. --top .. --json`` (the search's limits at the command's defaults: --max-chains 2000000,
     --beam 2000, --max-nodes 200000, no --prove), read by the command's own reader. One search: it tells it
-    started and when it ended, and a cancel is answered when the search is done (it is not cut)."""
+    started; it never asks whether to stop, so the explorer runs it in a process a cancel ends (worker.py)."""
     from softbot.interfaces.design_readers import design_chain as search
     from softbot.interfaces.design_readers import read_design_chain
 
@@ -344,22 +343,18 @@ def design_chain(fields: Fields, progress: Callable[[float, str], None] | None =
     given = {n: _text(fields, n) for n in ("blocks", "from", "phi", "voltage", "dir_scale", "top")}
     inputs = read_design_chain({**given, "target": _targets(fields), "custom": custom})
     tell(0.05, f"searching chains of {inputs.blocks} block(s) for {len(inputs.targets)} target(s)")
-    r = search(inputs)
-    if cancelled is not None and cancelled():
-        raise Cancelled()
-    return _reply(r.to_json())
+    return _reply(search(inputs).to_json())
 
 
 GRIPPER_FIELDS = ("object_mass", "object_width", "friction", "safety", "blocks", "from", "fingers", "base_angle",
                   "base_gap", "voltage", "top", "verify")
 
 
-def design_gripper(fields: Fields, progress: Callable[[float, str], None] | None = None,
-                   cancelled: Callable[[], bool] | None = None) -> dict[str, Any]:
+def design_gripper(fields: Fields, progress: Callable[[float, str], None] | None = None) -> dict[str, Any]:
     """``softbot design gripper --object-mass .. --object-width .. --friction .. --safety .. --blocks .. --from ..
     --fingers .. --base-angle .. --base-gap .. --voltage .. --top .. --verify .. --json`` (an empty field: the
-    command's default), read by the command's own reader. One search, as the chain design's job: it tells it
-    started, and a cancel is answered when the search is done."""
+    command's default), read by the command's own reader. One search, as the chain design's: it tells it
+    started, and runs in a process a cancel ends."""
     from softbot.interfaces.design_readers import design_gripper as search
     from softbot.interfaces.design_readers import read_design_gripper
 
@@ -368,10 +363,7 @@ def design_gripper(fields: Fields, progress: Callable[[float, str], None] | None
     fingers = len(inputs.ids) ** inputs.blocks
     tell(0.05, f"screening {fingers} finger(s) of {inputs.blocks} blocks at {len(inputs.base_angles)} base "
                "angle(s), then forward grasp solves of the best")
-    r = search(inputs)
-    if cancelled is not None and cancelled():
-        raise Cancelled()
-    return _reply(r.to_json())
+    return _reply(search(inputs).to_json())
 
 
 MAP_POINTS = 400  # frequencies x amplitudes of one speed map

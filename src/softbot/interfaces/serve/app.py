@@ -145,27 +145,31 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
     async def start_map(request: Request) -> Response:
         return await _start_walk_job(request, answers.speed_map)
 
-    async def _start_design_job(request: Request, compute: Callable[..., Any]) -> Response:
-        """A design job (``softbot design chain`` or ``gripper``: the command's errors say ``softbot design``)."""
+    async def _start_design_job(request: Request, kind: str) -> Response:
+        """A design job (``softbot design chain`` or ``gripper``: the command's errors say ``softbot design``),
+        searched in a worker process that a cancel kills (worker.py)."""
+        from softbot.interfaces.serve.worker import Search
+
         try:
             fields = await _fields(request)
         except InputError as exc:
             return JSONResponse(error_of("design", exc), status_code=400)
-        job = jobs.start("design", lambda tell, cancelled: compute(fields, tell, cancelled), error_of)
+        search = Search(kind, fields)
+        job = jobs.start("design", search.run, error_of, stop=search.stop)
         return JSONResponse(job.public(), status_code=202)
 
     async def start_design(request: Request) -> Response:
-        return await _start_design_job(request, answers.design_chain)
+        return await _start_design_job(request, "design_chain")
 
     async def start_gripper_design(request: Request) -> Response:
-        return await _start_design_job(request, answers.design_gripper)
+        return await _start_design_job(request, "design_gripper")
 
     async def job_state(request: Request) -> Response:
         job = jobs.get(request.path_params["job"])
         if job is None:
             return JSONResponse({"error": "no such job", "field": None}, status_code=404)
         if request.method == "DELETE":
-            job.cancel.set()
+            jobs.cancel(job)
         return JSONResponse(job.public())
 
     async def open_sweep(request: Request) -> Response:

@@ -1,6 +1,8 @@
-"""Long answers (a walking robot's gait or speed curve) as jobs: each runs in its own thread, tells its
-progress, and can be cancelled; a page asks for its job's state by id. Two tabs never wait on each other:
-each job has its thread, and quick answers run in the server's thread pool."""
+"""Long answers (a walking robot's gait or speed curve, a design search) as jobs: each runs in its own thread,
+tells its progress, and can be cancelled; a page asks for its job's state by id. Two tabs never wait on each
+other: each job has its thread, and quick answers run in the server's thread pool. A walk stops at its next
+chunk when cancelled; a design search, which has no such steps, runs in a process that the cancel ends
+(worker.py)."""
 
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ class Job:
     started: float = field(default_factory=time.monotonic)
     finished: float | None = None
     cancel: threading.Event = field(default_factory=threading.Event)
+    stop: Callable[[], None] | None = None  # ends the work at once (a worker process), where it can be
 
     def public(self) -> dict[str, Any]:
         end = self.finished if self.finished is not None else time.monotonic()
@@ -50,8 +53,9 @@ class Jobs:
         self._ids = itertools.count(1)
         self._keep = keep
 
-    def start(self, command: str, work: Work, error_of: Callable[[str, InputError], dict[str, Any]]) -> Job:
-        job = Job(id=str(next(self._ids)), command=command)
+    def start(self, command: str, work: Work, error_of: Callable[[str, InputError], dict[str, Any]],
+              stop: Callable[[], None] | None = None) -> Job:
+        job = Job(id=str(next(self._ids)), command=command, stop=stop)
         with self._lock:
             self._jobs[job.id] = job
             done = [k for k, j in self._jobs.items() if j.state != "running"]
@@ -79,6 +83,14 @@ class Jobs:
 
         threading.Thread(target=run, name=f"softbot-job-{job.id}", daemon=True).start()
         return job
+
+    @staticmethod
+    def cancel(job: Job) -> None:
+        """Every page's cancel (``DELETE /api/jobs/ID``): the work asks ``cancelled()`` between its steps, and
+        a work that has none is stopped; the job then says cancelled. A finished job stays as it ended."""
+        job.cancel.set()
+        if job.stop is not None and job.state == "running":
+            job.stop()
 
     def get(self, job_id: str) -> Job | None:
         with self._lock:
