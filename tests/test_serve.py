@@ -18,7 +18,7 @@ from starlette.testclient import TestClient  # noqa: E402
 
 from softbot.interfaces.cli.main import main  # noqa: E402
 from softbot.interfaces.serve import answers  # noqa: E402
-from softbot.interfaces.serve.app import PAGES, create_app, plotly_js  # noqa: E402
+from softbot.interfaces.serve.app import PAGES, STATIC, create_app, plotly_js  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -374,7 +374,11 @@ def test_pages_and_plotly_are_served_locally(client):
         # nothing from outside the machine: every script and style sheet is the server's own
         assert "http://" not in r.text and "https://" not in r.text
         # one nav bar for all, softbot.js's: no page writes its own
-        assert "<nav" not in r.text and "softbot.nav();" in r.text
+        assert "<nav" not in r.text and r.text.count("softbot.nav();") == 1
+        # one head for all, the shell's: a page's file is its own body only, served inside the shell
+        own = (STATIC / f"{page}.html").read_text(encoding="utf-8")
+        assert r.text.count("<head>") == 1 and r.text.count("<body>") == 1 and own.strip() in r.text
+        assert "<head" not in own and "<body" not in own and "softbot.nav" not in own
     js = client.get("/static/softbot.js").text
     assert all(f'["/{page}", ' in js for page in PAGES)  # the nav names every page served
     robots = {x["name"]: x for x in client.get("/api/robots").json()["robots"]}

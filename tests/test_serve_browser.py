@@ -299,6 +299,11 @@ def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, serve
     hrefs = page.locator("nav a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
     assert hrefs == ["/chain", "/frame", "/walk", "/grasp", "/sweep", "/design", "/design-gripper"]
     assert page.locator("nav a.here").get_attribute("href") == "/design-gripper"
+    assert page.title() == "softbot explorer: gripper designs"  # the one shell's head, named by softbot.nav
+    # the gripper's and object's fields are the grasp page's (softbot.graspFields), at the design's defaults
+    assert page.locator("fieldset input").evaluate_all("els => els.map(e => e.id)") == [
+        *GRASP_IDS, "safety", "blocks", "from", "top", "verify"]
+    assert page.locator("#voltage").input_value() == "0:2.8:0.05kV"  # softbot design gripper's ramp
     small = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1"}
     for name, value in {**small, "safety": "0.9"}.items():
         page.locator(f"#{name}").fill(value)
@@ -328,8 +333,19 @@ def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, serve
     shot(page, "design-gripper")
 
 
+# the fields the grasp page and the gripper design page share, in order (softbot.js's graspFields)
+GRASP_IDS = ["fingers", "object_mass", "object_width", "friction", "base_angle", "base_gap", "voltage"]
+
+
 def test_grasp_page(page, server, capsys):
     page.goto(f"{server}/grasp")
+    assert page.title() == "softbot explorer: grippers"
+    assert page.locator("fieldset input").evaluate_all("els => els.map(e => e.id)") == ["ids", *GRASP_IDS]
+    # each field with its error slot after it, naming the CLI's option first among the field's names
+    slots = page.locator("fieldset label + span.field-error").evaluate_all(
+        "els => els.map(e => e.dataset.fields.split(' ')[0])")
+    assert slots == ["--ids", "--fingers", "--object-mass", "--object-width", "--friction", "--base-angle",
+                     "--base-gap", "--voltage"]
     page.locator("#voltage").fill("0:2.8:0.4kV")
     page.wait_for_function("window.lastFields && window.lastFields.voltage === '0:2.8:0.4kV' && "
                            "document.body.dataset.state === 'ready'", timeout=120e3)

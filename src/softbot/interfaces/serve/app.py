@@ -8,7 +8,8 @@ gripper``: jobs too), and ``DELETE /api/jobs/ID`` cancels it. Bad input is answe
 one line (``softbot chain: error: --ids: ...``) and its field. ``GET
 /api/results`` names the sweep and design results (``*.nc``, ``*.zarr``) in the served folders, which ``POST
 /api/sweep/open?result=NAME`` reads. Everything the pages load comes from this server: Plotly is the ``plotly``
-package's own ``plotly.min.js``.
+package's own ``plotly.min.js``. A page's file (``static/NAME.html``) holds only its own body: it is served inside
+``static/shell.html``, the one head (style sheet, scripts) and nav bar of every page.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from typing import Any
 
 from starlette.applications import Starlette
 from starlette.requests import Request
-from starlette.responses import FileResponse, JSONResponse, RedirectResponse, Response
+from starlette.responses import FileResponse, HTMLResponse, JSONResponse, RedirectResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
@@ -31,6 +32,7 @@ from softbot.interfaces.serve.jobs import Jobs
 
 STATIC = Path(__file__).with_name("static")
 PAGES = ("chain", "frame", "walk", "grasp", "sweep", "design", "design-gripper")
+BODY_HERE = "<!-- the page's own body: app.py puts static/NAME.html here -->"  # in static/shell.html
 
 # the quick answers, by the CLI command whose --json they return
 QUICK = {"block": answers.block, "chain": answers.chain, "grasp": answers.grasp}
@@ -40,6 +42,12 @@ FRAME = {"modes": answers.modes, "response": answers.response}
 def plotly_js() -> Path:
     """The ``plotly`` package's bundled ``plotly.min.js`` (installed from PyPI with softbot; no CDN)."""
     return Path(str(importlib.resources.files("plotly") / "package_data" / "plotly.min.js"))
+
+
+def page_html(name: str) -> str:
+    """A page as the browser gets it: its own body in the shell (both read anew: an edited page shows on reload)."""
+    shell = (STATIC / "shell.html").read_text(encoding="utf-8")
+    return shell.replace(BODY_HERE, (STATIC / f"{name}.html").read_text(encoding="utf-8").rstrip())
 
 
 def error_of(command: str, exc: InputError) -> dict[str, Any]:
@@ -200,7 +208,7 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         name = request.path_params.get("page", "chain")
         if name not in PAGES:
             return JSONResponse({"error": f"no such page {name!r}"}, status_code=404)
-        return FileResponse(STATIC / f"{name}.html")
+        return HTMLResponse(page_html(name))
 
     async def plotly(request: Request) -> Response:
         return FileResponse(plotly_js(), media_type="text/javascript")

@@ -121,8 +121,9 @@ const softbot = (() => {
                  ["/grasp", "grippers"], ["/sweep", "sweeps"], ["/design", "designs"],
                  ["/design-gripper", "gripper designs"]];
 
-  // the one nav bar, put first in the body by each page (a script at the body's start: the page's own
-  // scripts find #roundtrip), the page shown marked "here"
+  // the one nav bar, put first in the body by the shell every page is served in (static/shell.html: a script
+  // at the body's start, so the page's own scripts find #roundtrip), the page shown marked "here" and named in
+  // the title (the shell's head is every page's)
   function nav() {
     const el = document.createElement("nav");
     const here = location.pathname.replace(/\/+$/, "") || "/chain";
@@ -130,7 +131,10 @@ const softbot = (() => {
       const a = document.createElement("a");
       a.href = href;
       a.textContent = name;
-      if (href === here) a.className = "here";
+      if (href === here) {
+        a.className = "here";
+        document.title = `softbot explorer: ${name}`;
+      }
       el.appendChild(a);
     }
     const rt = document.createElement("span");
@@ -140,11 +144,41 @@ const softbot = (() => {
     document.body.prepend(el);
   }
 
+  // The gripper's and its object's fields, one definition for the grasp page and the gripper design page
+  // (both send them to the API by these ids): id, label, the grasp command's default, and the names a
+  // refusal may give the field (the CLI's option, the field, the robot file's key: showError's slot).
+  const GRASP_FIELDS = [
+    ["fingers", "fingers", "2", "--fingers fingers"],
+    ["object_mass", "object mass", "8g", "--object-mass object_mass object.mass"],
+    ["object_width", "object width", "20mm", "--object-width object_width object.width"],
+    ["friction", "friction", "0.5", "--friction friction object.friction"],
+    ["base_angle", "base angle", "45deg", "--base-angle base_angle gripper.base_angle"],
+    ["base_gap", "base gap (or auto)", "auto", "--base-gap base_gap gripper.base_gap"],
+    ["voltage", "voltage ramp", "0:2.8:0.1kV", "--voltage voltage"],
+  ];
+
+  // writes those fields where the calling script stands in the page (while the page is parsed: its later
+  // scripts find them), each with its error slot; ``values``: a page's own defaults (its command's), by id
+  function graspFields(values = {}) {
+    const here = document.currentScript;
+    for (const [id, text, value, names] of GRASP_FIELDS) {
+      const label = document.createElement("label");
+      const input = document.createElement("input");
+      Object.assign(input, {type: "text", id, value: values[id] ?? value});
+      label.append(`${text} `, input);
+      const slot = document.createElement("span");
+      slot.className = "field-error";
+      slot.hidden = true;
+      slot.dataset.fields = names;
+      here.before(label, slot);
+    }
+  }
+
   function debounce(fn, ms) {
     let t = null;
     return (...a) => { clearTimeout(t); t = setTimeout(() => fn(...a), ms); };
   }
 
   return {nav, ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, reasonText,
-          debounce};
+          graspFields, graspNames: GRASP_FIELDS.map((f) => f[0]), debounce};
 })();
