@@ -319,7 +319,8 @@ def test_design_chain_job_is_cancelled_and_its_search_stops(client):
         time.sleep(0.1)
         job = client.get(f"/api/jobs/{job['id']}").json()
     assert job["state"] == "running" and "searching" in job["text"], job  # the search under way
-    assert len(_workers()) == 1
+    time.sleep(3)  # deep in the search (JAX's import, its compilation, the solve of every chain: none can stop)
+    assert client.get(f"/api/jobs/{job['id']}").json()["state"] == "running" and len(_workers()) == 1
     asked = time.monotonic()
     assert client.delete(f"/api/jobs/{job['id']}").status_code == 200
     job = _finish(client, job, limit=30)

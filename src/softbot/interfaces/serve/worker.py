@@ -23,7 +23,8 @@ from typing import IO, Any
 
 from softbot.errors import InputError
 
-# the answers a worker may compute (answers.py's functions of the fields and a progress callback)
+# the answers a worker may compute: answers.py's functions of (fields, progress), named so that a request
+# never picks what the worker runs
 KINDS = ("design_chain", "design_gripper")
 
 
@@ -45,6 +46,8 @@ class Search:
     def run(self, tell: Callable[[float, str], None], cancelled: Callable[[], bool]) -> dict[str, Any]:
         from softbot.interfaces.serve.answers import Cancelled
 
+        if self.stopped:
+            raise Cancelled()
         # the worker imports this very softbot (a source checkout's, not another installed one)
         here = str(Path(__file__).resolve().parents[3])
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)}
@@ -62,7 +65,10 @@ class Search:
             except OSError:  # killed already
                 pass
             for line in proc.stdout:
-                msg = json.loads(line)
+                try:
+                    msg = json.loads(line)
+                except ValueError:  # a line cut by the kill
+                    continue
                 if "progress" in msg:
                     tell(msg["progress"], msg["text"])
                 else:
