@@ -269,6 +269,27 @@ def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys
     shot(page, "design-bad-field")
 
 
+def test_design_page_cancels_its_search(page, server):
+    """Cancel on the design page ends the search on the server (its worker process, test_serve): the job and
+    the page say cancelled, and the page is ready for another design (4 blocks of all 84: minutes of search)."""
+    page.goto(f"{server}/design")
+    page.locator("#target").fill("12,0,38mm")
+    page.locator("#blocks").fill("4")
+    page.locator("#from").fill("")
+    page.locator("#go").click()
+    page.wait_for_function("document.getElementById('progress-text').textContent.includes('searching')",
+                           timeout=120e3)
+    assert page.locator("#go").is_disabled() and page.locator("#stop").is_enabled()
+    page.locator("#stop").click()
+    assert settled(page, timeout=30, state=("done", "failed", "cancelled")) == "cancelled"
+    assert page.locator("#progress-text").inner_text().startswith("cancelled")
+    assert page.locator("#go").is_enabled() and page.locator("#stop").is_disabled()
+    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastJob')}").json()
+    assert job["state"] == "cancelled" and "result" not in job
+    assert page.locator("#designs tbody tr").count() == 0
+    shot(page, "design-cancelled")
+
+
 def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, server, capsys):
     """The gripper design page: a bad field is refused with the command's line beside it (before any search);
     then the smallest design (one finger, one forward solve) runs as a job with its progress, and the table
@@ -278,6 +299,11 @@ def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, serve
     hrefs = page.locator("nav a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
     assert hrefs == ["/chain", "/frame", "/walk", "/grasp", "/sweep", "/design", "/design-gripper"]
     assert page.locator("nav a.here").get_attribute("href") == "/design-gripper"
+    assert page.title() == "softbot explorer: gripper designs"  # the one shell's head, named by softbot.nav
+    # the gripper's and object's fields are the grasp page's (softbot.graspFields), at the design's defaults
+    assert page.locator("fieldset input").evaluate_all("els => els.map(e => e.id)") == [
+        *GRASP_IDS, "safety", "blocks", "from", "top", "verify"]
+    assert page.locator("#voltage").input_value() == "0:2.8:0.05kV"  # softbot design gripper's ramp
     small = {"from": "36", "voltage": "0:2.8:0.2kV", "top": "1", "verify": "1"}
     for name, value in {**small, "safety": "0.9"}.items():
         page.locator(f"#{name}").fill(value)
@@ -307,8 +333,19 @@ def test_design_gripper_page_runs_a_design_and_shows_the_api_numbers(page, serve
     shot(page, "design-gripper")
 
 
+# the fields the grasp page and the gripper design page share, in order (softbot.js's graspFields)
+GRASP_IDS = ["fingers", "object_mass", "object_width", "friction", "base_angle", "base_gap", "voltage"]
+
+
 def test_grasp_page(page, server, capsys):
     page.goto(f"{server}/grasp")
+    assert page.title() == "softbot explorer: grippers"
+    assert page.locator("fieldset input").evaluate_all("els => els.map(e => e.id)") == ["ids", *GRASP_IDS]
+    # each field with its error slot after it, naming the CLI's option first among the field's names
+    slots = page.locator("fieldset label + span.field-error").evaluate_all(
+        "els => els.map(e => e.dataset.fields.split(' ')[0])")
+    assert slots == ["--ids", "--fingers", "--object-mass", "--object-width", "--friction", "--base-angle",
+                     "--base-gap", "--voltage"]
     page.locator("#voltage").fill("0:2.8:0.4kV")
     page.wait_for_function("window.lastFields && window.lastFields.voltage === '0:2.8:0.4kV' && "
                            "document.body.dataset.state === 'ready'", timeout=120e3)
