@@ -165,9 +165,14 @@ def test_bad_chain_file_is_refused_fast_without_jax(tmp_path):
     code, seconds, jax = _refusal(["chain", str(p)])
     assert code == 2 and not jax
     # <= 0.5 s on an idle machine; on a shared one, no slower than a bad `softbot block` range (the same
-    # pint and pydantic work) by more than a margin
-    _, block_seconds, _ = _refusal(["block", "--D", "0.31mm", "--L", "10mm", "--lambda1", "0.5"])
-    assert seconds < 0.5 or seconds < 1.5 * block_seconds + 0.2
+    # pint and pydantic work) by more than a margin. Each the fastest of three runs, taken in turn: one
+    # run on a loaded machine (the suite's other worker compiling) once took 1.34 s against 0.66 s
+    block = ["block", "--D", "0.31mm", "--L", "10mm", "--lambda1", "0.5"]
+    chain_s, block_s = [seconds], [_refusal(block)[1]]
+    for _ in range(2):
+        chain_s.append(_refusal(["chain", str(p)])[1])
+        block_s.append(_refusal(block)[1])
+    assert min(chain_s) < 0.5 or min(chain_s) < 1.5 * min(block_s) + 0.2, (chain_s, block_s)
 
 
 def test_chain_outputs_at_one_voltage_match_the_state_module():
