@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a field chosen from a list of values (e.g. spike_angle=30,40,50,60deg); repeatable")
     p.add_argument("--peak-over", metavar="NAME=RANGE",
                    help="an inner axis searched at every design for the largest --peak-of (e.g. "
-                        "frequency=150:450:10Hz: each crawler driven at its own speed peak), batched for walkers")
+                        "frequency=110:700:10Hz: each crawler driven at its own speed peak), batched for walkers")
     p.add_argument("--peak-of", default="speed_mm_s", help="the output whose peak --peak-over finds")
     p.add_argument("--samples", type=int, default=9, metavar="N",
                    help="grid values per free range in the exploration (default 9)")

@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--peak-over", metavar="NAME=RANGE",
-        help="an inner axis searched at every point for the largest --peak-of (e.g. frequency=150:450:2Hz: "
+        help="an inner axis searched at every point for the largest --peak-of (e.g. frequency=110:700:10Hz: "
              "each design driven at its own speed peak); walking robots evaluate it in one batch",
     )
     p.add_argument("--peak-of", default="speed_mm_s",

@@ -23,7 +23,7 @@ from softbot.interfaces.cli.common import (
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("walk", help="gait of a walking robot: speed, step per cycle, flight, jumping")
     p.add_argument("robot", metavar="ROBOT.toml", help="a walking robot file, e.g. examples/piezo_crawler.toml")
-    p.add_argument("--freq", help="drive frequency (240Hz), > 0, or a range (150:450:10Hz) for speed vs frequency")
+    p.add_argument("--freq", help="drive frequency (240Hz), > 0, or a range (110:700:10Hz) for speed vs frequency")
     p.add_argument("--voltage", help="drive amplitude of a piezo patch (e.g. 120V); must be >= 0")
     p.add_argument("--amplitude", help="drive amplitude with its unit (V for a patch, N for a force pair)")
     p.add_argument("--cycles", type=int, help="drive cycles to simulate (the last third, at most the file's "
