@@ -56,18 +56,23 @@ def test_step_limits_are_the_instantaneous_and_relaxed_chain_equilibria(law, two
     r = creep_chain(two, law, t, v, initial=initial)
     assert r.converged.all() and r.stable.all() and not r.flags
     m = 2
-    relaxed = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), V, 0.0, theta0=r.theta[-1]).x)
+    # the references take the voltage per block, (m,), as creep_chain hands it to its own solves: the same
+    # equilibria as a scalar voltage (broadcast to every block), and the compiled solves creep_chain made
+    # serve them instead of three more compilations of ~5 s each (issue 17). They are still other solves
+    # (other starts, other films and voltages than the history's), so a wrong limit still fails them
+    Vm, zero = np.full(m, V), np.zeros(m)
+    relaxed = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), Vm, 0.0, theta0=r.theta[-1]).x)
     # backward Euler decays the overstress by Π 1/(1 + dt/τ) over the log-spaced steps, not exp(-60): 1e-6
     np.testing.assert_allclose(r.theta[-1], relaxed, rtol=1e-6)
     assert np.all(np.abs(r.theta[-1] - relaxed) < 1e-3 * np.abs(r.theta[1] - relaxed))
     if initial == "fresh":
         film = stacked(law.instantaneous(), m)  # every branch elastic from its reference
     else:
-        rest = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), 0.0, 0.0).x)
+        rest = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), zero, 0.0).x)
         np.testing.assert_allclose(r.theta[0], rest, rtol=1e-10)
         x0 = jnp.stack([relaxed_state(jnp.asarray(rest[j]), _pick(two.blocks, j), 1) for j in range(m)])
         film = ve.Frozen(stacked(law, m), x0)
-    inst = np.asarray(solve_chain(with_films(two, film), V, 0.0, theta0=r.theta[0]).x)
+    inst = np.asarray(solve_chain(with_films(two, film), Vm, 0.0, theta0=r.theta[0]).x)
     np.testing.assert_allclose(r.theta[1], inst, rtol=1e-9)
     np.testing.assert_allclose(r.theta_instantaneous, inst, rtol=1e-9)
     assert np.all(np.abs(relaxed - inst) > 1e-3)  # each block creeps: the test can fail
