@@ -24,6 +24,11 @@ from softbot.results import Result
 
 # the reference derivatives jitted: dispatched op by op they took 15-25 s a case (issue 17)
 AUTODIFF = jax.jit(autodiff_derivatives, static_argnums=0)
+# and the structured ones compared with them, jitted too, as every solver calls them (inside its jitted
+# solve): dispatched op by op each case compiled some hundreds of one-op programs, 13-15 s (issue 17). The
+# same functions and numbers; an Energy is hashable, so it is a static argument
+STRUCTURED = jax.jit(ch.energy_derivatives)
+GRADIENT_AND_HESSIAN = jax.jit(lambda e, x, args: e.gradient_and_hessian(x, args), static_argnums=0)
 
 
 def chain_of(ids, phi=None):
@@ -52,12 +57,12 @@ def test_structured_chain_derivatives_equal_autodiff(force):
     c = chain_of([63, 43, 39, 22], phi=[0.0, np.pi / 2, 0.0, -np.pi / 3])
     th = jnp.array([0.3, -0.2, 0.5, 0.1])
     args = (jnp.asarray(1800.0), jnp.asarray(0.04), force, c)
-    g, H = ch.energy_derivatives(th, *args)
+    g, H = STRUCTURED(th, *args)
     g_ad, H_ad = AUTODIFF(ch.energy, th, args)
     np.testing.assert_allclose(np.asarray(g), np.asarray(g_ad), rtol=1e-10, atol=1e-10 * float(jnp.max(jnp.abs(g_ad))))
     np.testing.assert_allclose(np.asarray(H), np.asarray(H_ad), rtol=1e-10, atol=1e-10 * float(jnp.max(jnp.abs(H_ad))))
     # and the Energy value hands the solvers exactly the structured ones
-    g2, H2 = ch.ENERGY.gradient_and_hessian(th, args)
+    g2, H2 = GRADIENT_AND_HESSIAN(ch.ENERGY, th, args)
     np.testing.assert_array_equal(np.asarray(g2), np.asarray(g))
     np.testing.assert_array_equal(np.asarray(H2), np.asarray(H))
 
@@ -65,7 +70,7 @@ def test_structured_chain_derivatives_equal_autodiff(force):
 def test_finger_energy_derivatives_equal_autodiff():
     c = chain_of([36, 36])
     th, args = jnp.array([0.4, 0.2]), (jnp.asarray(1500.0), c)
-    g, H = grasp.FINGER_ENERGY.gradient_and_hessian(th, args)
+    g, H = GRADIENT_AND_HESSIAN(grasp.FINGER_ENERGY, th, args)
     g_ad, H_ad = AUTODIFF(grasp.FINGER_ENERGY.fn, th, args)
     np.testing.assert_allclose(np.asarray(g), np.asarray(g_ad), rtol=1e-10, atol=1e-10 * float(jnp.max(jnp.abs(g_ad))))
     np.testing.assert_allclose(np.asarray(H), np.asarray(H_ad), rtol=1e-10, atol=1e-10 * float(jnp.max(jnp.abs(H_ad))))
