@@ -109,8 +109,12 @@ def test_no_completion_of_a_prefix_beats_its_bound(m, voltage, load, phis):
         idx = np.concatenate([np.repeat(pre, len(rest), 0), np.tile(rest, (P, 1))], 1)
         ph = np.concatenate([np.repeat(pre_phi, len(rest), 0), np.tile(rest_phi, (P, 1))], 1)
         levels.append((k, pre, pre_phi, len(rest), idx, ph))
-    r = solve_design_chains(TABLE, np.concatenate([lv[4] for lv in levels]),
-                            np.concatenate([lv[5] for lv in levels]), voltage, load)
+    # in one batch of all the rows: at m = 4 they are 3510, no multiple of the default 1024, and lax.map then
+    # compiles the solver twice, for the full batches and for the remainder (~5 s more, issue 17); a row's
+    # numbers do not depend on the batch it is solved in (test_design checks that, bit for bit)
+    index_all = np.concatenate([lv[4] for lv in levels])
+    r = solve_design_chains(TABLE, index_all, np.concatenate([lv[5] for lv in levels]), voltage, load,
+                            batch_size=len(index_all))
     ok_all, tip_all = np.asarray(r.ok), np.asarray(r.tip)
     assert ok_all.mean() > 0.75  # (at 0 V a 30 mN tip weight folds some chains past what the solver certifies)
     slack, ratio, start = [], [], 0
