@@ -65,14 +65,19 @@ def test_step_limits_are_the_instantaneous_and_relaxed_chain_equilibria(law, two
     # backward Euler decays the overstress by Π 1/(1 + dt/τ) over the log-spaced steps, not exp(-60): 1e-6
     np.testing.assert_allclose(r.theta[-1], relaxed, rtol=1e-6)
     assert np.all(np.abs(r.theta[-1] - relaxed) < 1e-3 * np.abs(r.theta[1] - relaxed))
+    start = r.theta[0]
     if initial == "fresh":
         film = stacked(law.instantaneous(), m)  # every branch elastic from its reference
+        # solved from scratch (the decoupled guess), not from the history's start: as creep_chain solved its
+        # initial state with this film, so that compilation serves this one (~5 s, issue 17); an independent
+        # start, so it finds the t = 0⁺ equilibrium without being led to it
+        start = None
     else:
         rest = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), zero, 0.0).x)
         np.testing.assert_allclose(r.theta[0], rest, rtol=1e-10)
         x0 = jnp.stack([relaxed_state(jnp.asarray(rest[j]), _pick(two.blocks, j), 1) for j in range(m)])
         film = ve.Frozen(stacked(law, m), x0)
-    inst = np.asarray(solve_chain(with_films(two, film), Vm, 0.0, theta0=r.theta[0]).x)
+    inst = np.asarray(solve_chain(with_films(two, film), Vm, 0.0, theta0=start).x)
     np.testing.assert_allclose(r.theta[1], inst, rtol=1e-9)
     np.testing.assert_allclose(r.theta_instantaneous, inst, rtol=1e-9)
     assert np.all(np.abs(relaxed - inst) > 1e-3)  # each block creeps: the test can fail
