@@ -179,9 +179,11 @@ def test_bad_input_is_refused_in_one_line_before_jax(argv, field):
 def test_cli_json_lists_verified_designs():
     tip = _tip((63, 35), 2000.0)
     so = io.StringIO()
+    # --from the module's IDS: the table and batch shapes test_design_chain_recovers_a_planted_design_first
+    # compiled for the same planted target, so the command compiles nothing anew (~3.5 s, issue 17)
     with contextlib.redirect_stdout(so):
         code = main(["design", "chain", "--target", ",".join(f"{1e3 * x:.12f}" for x in tip) + "mm @ 2kV",
-                     "--blocks", "2", "--from", "4,35,63", "--top", "2", "--json"])
+                     "--blocks", "2", "--from", ",".join(map(str, IDS)), "--top", "2", "--json"])
     assert code == 0
     out = json.loads(so.getvalue())
     assert {"method", "converged", "flags"} <= out.keys() and out["converged"] is True
