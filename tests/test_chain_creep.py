@@ -10,7 +10,7 @@ import pytest
 from softbot.analyses.bending import solve_chain
 from softbot.analyses.block_creep import creep_block, relaxed_state, voltage_history
 from softbot.analyses.chain_creep import creep_chain, stacked, with_films
-from softbot.components.dea_block import make_block
+from softbot.components.dea_block import PAPER_DEFAULTS, make_block
 from softbot.laws import viscoelastic as ve
 from softbot.laws.hyperelastic import NeoHookean
 from softbot.models.chain import make_chain
@@ -20,14 +20,22 @@ V = 2500.0
 ROWS = 62  # every two-block history of the module: one compilation
 
 
+# The law's moduli and the blocks' breakdown field are float64 arrays that are not weakly typed, as the
+# `softbot chain --film` command builds them (test_chain_creep_command_json): jit keys its compilations on
+# weak types too, so the command's creep history and chain solves (~17 s of compiling, issue 17) are the
+# ones this module's step tests compiled. The values are the same numbers either way.
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
 @pytest.fixture(scope="module")
 def law():
-    return ve.ViscoHyperelastic(NeoHookean(mu=jnp.asarray(60e3)), (ve.Maxwell(NeoHookean(mu=jnp.asarray(90e3)),
-                                                                             jnp.asarray(TAU)),))
+    return ve.ViscoHyperelastic(NeoHookean(mu=_f(60e3)), (ve.Maxwell(NeoHookean(mu=_f(90e3)), _f(TAU)),))
 
 
 def _block(**kw):
-    v = {"D": 0.31e-3, "L": 15e-3, "lambda1": 2.1, "t0": 200e-6, "eps_r": 4.7, **kw}
+    v = {"D": 0.31e-3, "L": 15e-3, "lambda1": 2.1, "t0": 200e-6, "eps_r": 4.7,
+         "E_breakdown": np.float64(PAPER_DEFAULTS["E_breakdown"]), **kw}
     return make_block(v)
 
 
