@@ -48,8 +48,14 @@ def test_batched_chains_equal_the_one_chain_solve_with_weights_and_load():
     table = design_table(IDS)
     index = np.array([[4, 2, 0], [1, 1, 1], [0, 3, 4]])
     phi = np.array([[0.0, 0.5, 0.0], [0.0, 0.0, 0.0], [1.0, -0.3, 0.2]])
-    r = solve_design_chains(table, index, phi, 2000.0, 0.03)
-    assert np.all(np.asarray(r.ok))
+    # the three chains solved in a batch of 125 rows, the whole 3-block space (the rest of it straight): a
+    # batched solve compiles once per row count, and test_branch_and_bound_prunes_a_far_target's exhaustive
+    # search then reuses this compilation instead of making its own (~4-5 s, issue 17); the extra rows cost
+    # milliseconds. A row's numbers are its own whatever the batch, which is what is compared here
+    rest = np.stack(np.meshgrid(*[np.arange(len(IDS))] * 3, indexing="ij"), -1).reshape(-1, 3)[3:]
+    r = solve_design_chains(table, np.concatenate([index, rest]), np.concatenate([phi, np.zeros(rest.shape)]),
+                            2000.0, 0.03)
+    assert r.ok.shape == (len(IDS) ** 3,) and np.all(np.asarray(r.ok))
     for k in range(3):
         ref = solve_chain(_chain([IDS[i] for i in index[k]], phi[k]), 2000.0, 0.03)
         assert bool(ref.converged & ref.stable)
