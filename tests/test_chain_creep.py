@@ -10,7 +10,7 @@ import pytest
 from softbot.analyses.bending import solve_chain
 from softbot.analyses.block_creep import creep_block, relaxed_state, voltage_history
 from softbot.analyses.chain_creep import creep_chain, stacked, with_films
-from softbot.components.dea_block import make_block
+from softbot.components.dea_block import PAPER_DEFAULTS, make_block
 from softbot.laws import viscoelastic as ve
 from softbot.laws.hyperelastic import NeoHookean
 from softbot.models.chain import make_chain
@@ -20,14 +20,22 @@ V = 2500.0
 ROWS = 62  # every two-block history of the module: one compilation
 
 
+# The law's moduli and the blocks' breakdown field are float64 arrays that are not weakly typed, as the
+# `softbot chain --film` command builds them (test_chain_creep_command_json): jit keys its compilations on
+# weak types too, so the command's creep history and chain solves (~17 s of compiling, issue 17) are the
+# ones this module's step tests compiled. The values are the same numbers either way.
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
 @pytest.fixture(scope="module")
 def law():
-    return ve.ViscoHyperelastic(NeoHookean(mu=jnp.asarray(60e3)), (ve.Maxwell(NeoHookean(mu=jnp.asarray(90e3)),
-                                                                             jnp.asarray(TAU)),))
+    return ve.ViscoHyperelastic(NeoHookean(mu=_f(60e3)), (ve.Maxwell(NeoHookean(mu=_f(90e3)), _f(TAU)),))
 
 
 def _block(**kw):
-    v = {"D": 0.31e-3, "L": 15e-3, "lambda1": 2.1, "t0": 200e-6, "eps_r": 4.7, **kw}
+    v = {"D": 0.31e-3, "L": 15e-3, "lambda1": 2.1, "t0": 200e-6, "eps_r": 4.7,
+         "E_breakdown": np.float64(PAPER_DEFAULTS["E_breakdown"]), **kw}
     return make_block(v)
 
 
@@ -56,18 +64,28 @@ def test_step_limits_are_the_instantaneous_and_relaxed_chain_equilibria(law, two
     r = creep_chain(two, law, t, v, initial=initial)
     assert r.converged.all() and r.stable.all() and not r.flags
     m = 2
-    relaxed = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), V, 0.0, theta0=r.theta[-1]).x)
+    # the references take the voltage per block, (m,), as creep_chain hands it to its own solves: the same
+    # equilibria as a scalar voltage (broadcast to every block), and the compiled solves creep_chain made
+    # serve them instead of three more compilations of ~5 s each (issue 17). They are still other solves
+    # (other starts, other films and voltages than the history's), so a wrong limit still fails them
+    Vm, zero = np.full(m, V), np.zeros(m)
+    relaxed = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), Vm, 0.0, theta0=r.theta[-1]).x)
     # backward Euler decays the overstress by Π 1/(1 + dt/τ) over the log-spaced steps, not exp(-60): 1e-6
     np.testing.assert_allclose(r.theta[-1], relaxed, rtol=1e-6)
     assert np.all(np.abs(r.theta[-1] - relaxed) < 1e-3 * np.abs(r.theta[1] - relaxed))
+    start = r.theta[0]
     if initial == "fresh":
         film = stacked(law.instantaneous(), m)  # every branch elastic from its reference
+        # solved from scratch (the decoupled guess), not from the history's start: as creep_chain solved its
+        # initial state with this film, so that compilation serves this one (~5 s, issue 17); an independent
+        # start, so it finds the t = 0⁺ equilibrium without being led to it
+        start = None
     else:
-        rest = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), 0.0, 0.0).x)
+        rest = np.asarray(solve_chain(with_films(two, stacked(law.relaxed(), m)), zero, 0.0).x)
         np.testing.assert_allclose(r.theta[0], rest, rtol=1e-10)
         x0 = jnp.stack([relaxed_state(jnp.asarray(rest[j]), _pick(two.blocks, j), 1) for j in range(m)])
         film = ve.Frozen(stacked(law, m), x0)
-    inst = np.asarray(solve_chain(with_films(two, film), V, 0.0, theta0=r.theta[0]).x)
+    inst = np.asarray(solve_chain(with_films(two, film), Vm, 0.0, theta0=start).x)
     np.testing.assert_allclose(r.theta[1], inst, rtol=1e-9)
     np.testing.assert_allclose(r.theta_instantaneous, inst, rtol=1e-9)
     assert np.all(np.abs(relaxed - inst) > 1e-3)  # each block creeps: the test can fail

@@ -48,8 +48,14 @@ def test_batched_chains_equal_the_one_chain_solve_with_weights_and_load():
     table = design_table(IDS)
     index = np.array([[4, 2, 0], [1, 1, 1], [0, 3, 4]])
     phi = np.array([[0.0, 0.5, 0.0], [0.0, 0.0, 0.0], [1.0, -0.3, 0.2]])
-    r = solve_design_chains(table, index, phi, 2000.0, 0.03)
-    assert np.all(np.asarray(r.ok))
+    # the three chains solved in a batch of 125 rows, the whole 3-block space (the rest of it straight): a
+    # batched solve compiles once per row count, and test_branch_and_bound_prunes_a_far_target's exhaustive
+    # search then reuses this compilation instead of making its own (~4-5 s, issue 17); the extra rows cost
+    # milliseconds. A row's numbers are its own whatever the batch, which is what is compared here
+    rest = np.stack(np.meshgrid(*[np.arange(len(IDS))] * 3, indexing="ij"), -1).reshape(-1, 3)[3:]
+    r = solve_design_chains(table, np.concatenate([index, rest]), np.concatenate([phi, np.zeros(rest.shape)]),
+                            2000.0, 0.03)
+    assert r.ok.shape == (len(IDS) ** 3,) and np.all(np.asarray(r.ok))
     for k in range(3):
         ref = solve_chain(_chain([IDS[i] for i in index[k]], phi[k]), 2000.0, 0.03)
         assert bool(ref.converged & ref.stable)
@@ -179,9 +185,11 @@ def test_bad_input_is_refused_in_one_line_before_jax(argv, field):
 def test_cli_json_lists_verified_designs():
     tip = _tip((63, 35), 2000.0)
     so = io.StringIO()
+    # --from the module's IDS: the table and batch shapes test_design_chain_recovers_a_planted_design_first
+    # compiled for the same planted target, so the command compiles nothing anew (~3.5 s, issue 17)
     with contextlib.redirect_stdout(so):
         code = main(["design", "chain", "--target", ",".join(f"{1e3 * x:.12f}" for x in tip) + "mm @ 2kV",
-                     "--blocks", "2", "--from", "4,35,63", "--top", "2", "--json"])
+                     "--blocks", "2", "--from", ",".join(map(str, IDS)), "--top", "2", "--json"])
     assert code == 0
     out = json.loads(so.getvalue())
     assert {"method", "converged", "flags"} <= out.keys() and out["converged"] is True
