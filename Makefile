@@ -32,21 +32,10 @@ imports: $(STAMP)
 OTHER_ARITHMETIC := OPENBLAS_CORETYPE=Prescott XLA_FLAGS=--xla_cpu_max_isa=AVX
 PYTEST := $(BIN)/python -m pytest -n 2 --dist loadgroup
 
-# The two passes run at once: the other arithmetic's at nice 10, so it takes the cores where the first
-# pass leaves them idle (its workers wait on their last module groups) and gives them back otherwise. Its
-# output is kept in OTHER_LOG and printed after the first pass's; either pass failing fails the target.
-OTHER_LOG := $(VENV)/other-arithmetic.log
-
 test: lint typecheck imports
 	$(MKDOCS) build --strict --quiet
-	@echo "$(OTHER_ARITHMETIC) nice -n 10 $(PYTEST) -m numeric tests  (beside the first pass, into $(OTHER_LOG))"
-	@$(OTHER_ARITHMETIC) nice -n 10 $(PYTEST) -m numeric tests > $(OTHER_LOG) 2>&1 & other=$$!; \
-	trap 'kill $$other 2>/dev/null' INT TERM; \
-	echo "$(PYTEST) tests"; $(PYTEST) tests; first=$$?; \
-	wait $$other; second=$$?; \
-	echo "--- the numeric tests under another arithmetic ($(OTHER_ARITHMETIC)): exit $$second"; \
-	cat $(OTHER_LOG); \
-	test $$first -eq 0 && test $$second -eq 0
+	$(PYTEST) tests
+	$(OTHER_ARITHMETIC) $(PYTEST) -m numeric tests
 
 # The documentation site (mkdocs.yml) into site/: open site/index.html, or serve it with live reload by
 # `.venv/bin/mkdocs serve` (http://127.0.0.1:8000). --strict: a broken link or reference stops the build.
