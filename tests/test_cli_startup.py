@@ -117,6 +117,24 @@ def test_configure_sets_float64_and_the_cache_whichever_is_imported_first(order,
     assert out == {"dtype": "float64", "x64": True, "cache": str(tmp_path / "jaxcache"), "env": "1"}
 
 
+@pytest.mark.parametrize("given,want", [
+    (None, "--xla_cpu_multi_thread_eigen=false"),
+    ("--xla_cpu_max_isa=AVX", "--xla_cpu_max_isa=AVX --xla_cpu_multi_thread_eigen=false"),
+    ("--xla_cpu_multi_thread_eigen=true", "--xla_cpu_multi_thread_eigen=true"),  # the user's own choice kept
+])
+def test_configure_turns_the_eigen_pool_single_threaded_unless_the_user_chose(given, want, tmp_path):
+    """configure() adds --xla_cpu_multi_thread_eigen=false to XLA_FLAGS (the pool once hung two walking
+    batches run side by side: softbot.configuration.single_threaded_eigen), keeping the user's other flags."""
+    env = _no_x64_env(tmp_path)
+    env.pop("XLA_FLAGS", None)
+    if given is not None:
+        env["XLA_FLAGS"] = given
+    out = _fresh("import os, softbot\nbefore = os.environ.get('XLA_FLAGS')\nsoftbot.configure()\n"
+                 "import jax.numpy as jnp\nout = {'before': before, 'after': os.environ['XLA_FLAGS'], "
+                 "'sum': float(jnp.ones(3).sum())}", env=env)
+    assert out == {"before": given, "after": want, "sum": 3.0}
+
+
 def test_configure_then_a_jax_submodule_import_still_configures(tmp_path):
     out = _fresh("import softbot\nsoftbot.configure(compile_cache=False)\nfrom jax import numpy as jnp\n"
                  "out = str((jnp.ones(1) / 3).dtype)", env=_no_x64_env(tmp_path))

@@ -57,19 +57,40 @@ def cache_dir(compile_cache: str | os.PathLike[str] | bool | None = None) -> str
 def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | None = None) -> None:
     """Set JAX for softbot, for the whole process: float64 (``x64``) and the persistent compilation
     cache (``compile_cache``: None = ``SOFTBOT_JAX_CACHE`` or ``~/.cache/softbot/jax``, False = none,
-    or a directory). Does not import JAX; applied when JAX is imported if it is not yet."""
+    or a directory), and XLA's Eigen pool single-threaded (``single_threaded_eigen``). Does not import JAX;
+    applied when JAX is imported if it is not yet."""
     settings: dict[str, Any] = {"jax_enable_x64": bool(x64)}
     where = cache_dir(compile_cache)
     if where is not None:
         settings.update(jax_compilation_cache_dir=where, jax_persistent_cache_min_compile_time_secs=0.05,
                         jax_persistent_cache_min_entry_size_bytes=0)
     os.environ["JAX_ENABLE_X64"] = "1" if x64 else "0"  # inherited by the processes this one starts
+    single_threaded_eigen()
     jax = sys.modules.get("jax")
     if jax is not None and hasattr(jax, "config"):
         _apply(jax, settings)
     else:  # one hook: a later configure() replaces an earlier one's settings
         sys.meta_path[:] = [f for f in sys.meta_path if not isinstance(f, _ApplyOnImport)]
         sys.meta_path.insert(0, _ApplyOnImport(settings))
+
+
+EIGEN_FLAG = "--xla_cpu_multi_thread_eigen"
+
+
+def single_threaded_eigen() -> None:
+    """``--xla_cpu_multi_thread_eigen=false`` added to ``XLA_FLAGS`` (a value the user set is kept).
+
+    Why: with XLA's multithreaded Eigen pool, two batches of the walking engine run side by side from two
+    threads (``softbot.analyses.gait_run``) once hung for good in a test run (2026-12-24, jaxlib 0.10.2:
+    both threads waiting on their results, every pool thread idle waiting for work, no CPU used); the same
+    wedge of that pool on vmapped programs is reported elsewhere, and the flag is what avoids it. It costs
+    nothing measurable here (the leg study 45.3 s with it, 43.0 s without, one run each): softbot's
+    parallelism is its batches, one per core, not Eigen's. Read when JAX starts its CPU backend, so it acts
+    where ``configure`` runs before the first computation (the ``softbot`` command, the tests); the
+    processes this one starts inherit it."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if EIGEN_FLAG not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} {EIGEN_FLAG}=false".strip()
 
 
 def _apply(jax: Any, settings: dict[str, Any]) -> None:
