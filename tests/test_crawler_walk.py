@@ -226,6 +226,8 @@ def test_cli_walk_json_and_animation(tmp_path, capsys):
     (["--amplitude", "3N"], "--amplitude"),
     (["--animate", "x.png"], "--animate"),
     (["--set", "spike_angle=35deg"], "spike_angle"),
+    (["--cycles", "1", "--voltage", "oops"], "--cycles"),  # the counts first, before the drive's strings
+    (["--voltage", "120V", "--set", "walk.actuator=piezo"], "walk.actuator"),  # the file's fault, named so
 ])
 def test_cli_walk_bad_input_one_line_exit_2(capsys, args, needle):
     from softbot.interfaces.cli.main import main

@@ -292,14 +292,11 @@ def read_walk(path: str, sets: dict[str, str], request: WalkRequest) -> tuple[Wa
 
 def drive_unit(doc: dict[str, Any]) -> str:
     """The unit of the drive amplitude: "V" where ``walk.actuator`` names a piezo patch, else "N" (a
-    force pair); read from the raw document (``load_walker`` validates the tables themselves)."""
-    walk = doc.get("walk")
-    name = walk.get("actuator") if isinstance(walk, dict) else None
-    acts = doc.get("actuators")
-    for a in acts if isinstance(acts, list) else []:
-        if isinstance(a, dict) and a.get("name") == name:
-            return "V" if a.get("kind") == "piezo_patch" else "N"
-    return "N"
+    force pair); the actuators and the ``[walk]`` table validated as ``load_walker`` validates them, so a
+    file that names no actuator is refused with the same line before its drive is read."""
+    acts = [validate(ActuatorSpec, a, f"actuators[{i}]") for i, a in enumerate(doc.get("actuators", []))]
+    ws: WalkSpec = validate(WalkSpec, doc["walk"], "walk")
+    return "V" if _actuator(acts, ws.actuator).kind == "piezo_patch" else "N"
 
 
 def check_walk_counts(cycles: int | None, steps: int | None) -> None:
