@@ -174,7 +174,7 @@ def load_walker(doc: dict[str, Any], model: FrameModel, q: Quantities, name: str
         mu, source = foot_coefficients(fname, kr, f"feet[{i}].friction", angle)
         feet.append(Foot(node=f.node, friction_name=fname, mu=mu, source=source))
     return WalkingRobot(
-        name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit="V" if patch else "N",
+        name=name, model=model, drive_vector=vec, amplitude=amp, amplitude_unit=_unit_of(act),
         frequency=freq, waveform=waveform, feet=tuple(feet), settings=settings, jump_height=jh,
         patch=patch_info,
     )
@@ -296,7 +296,12 @@ def drive_unit(doc: dict[str, Any]) -> str:
     file that names no actuator is refused with the same line before its drive is read."""
     acts = [validate(ActuatorSpec, a, f"actuators[{i}]") for i, a in enumerate(doc.get("actuators", []))]
     ws: WalkSpec = validate(WalkSpec, doc["walk"], "walk")
-    return "V" if _actuator(acts, ws.actuator).kind == "piezo_patch" else "N"
+    return _unit_of(_actuator(acts, ws.actuator))
+
+
+def _unit_of(act: ActuatorSpec) -> str:
+    """The drive amplitude's unit of an actuator: V for a piezo patch, N for a force pair."""
+    return "V" if act.kind == "piezo_patch" else "N"
 
 
 def check_walk_counts(cycles: int | None, steps: int | None) -> None:
