@@ -30,7 +30,8 @@ imports: $(STAMP)
 # --dist loadgroup: a module's tests share one worker, so what they compile is compiled once, not on both;
 # the modules that share one expensive session fixture form one group (tests/conftest.py, SHARED_GROUPS).
 OTHER_ARITHMETIC := OPENBLAS_CORETYPE=Prescott XLA_FLAGS=--xla_cpu_max_isa=AVX
-PYTEST := $(BIN)/python -m pytest -n 2 --dist loadgroup
+# --max-worker-restart 2: a test that kills its worker every time is not tried on for ever (tests/worker_crashes.py)
+PYTEST := $(BIN)/python -m pytest -n 2 --dist loadgroup --max-worker-restart 2
 
 test: lint typecheck imports
 	$(MKDOCS) build --strict --quiet

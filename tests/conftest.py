@@ -27,6 +27,9 @@ NUMERIC = {
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    import worker_crashes  # tests/ is on sys.path: this conftest's folder
+
+    config.pluginmanager.register(worker_crashes, "softbot_worker_crashes")
     config.addinivalue_line("markers", "numeric: compares numbers with references; run again under another "
                             "arithmetic by `make test`")
 

@@ -143,6 +143,41 @@ def test_batches_run_side_by_side_give_the_gaits_of_one_batch(monkeypatch):
         assert a.trajectories["q"].shape[0] == gait.FULL_CYCLES * gait.SAVES and a.transient_cycles == 8
 
 
+def test_the_walking_program_makes_no_custom_call_so_its_batches_may_run_side_by_side(monkeypatch):
+    """A LAPACK call in a program whose batches run from two threads deadlocked XLA's CPU pool (twice in
+    CI): the bristle robot's structure is not diagonal, so its step once inverted M̂ with LAPACK."""
+    import jax
+    import jax.numpy as jnp
+
+    bristle = load(load_robot_file(EXAMPLE.parent / "bristle_robot.toml"))
+    p = gait.prepare(bristle)
+    # not diagonal (a full stiffness in its reduced coordinates): M̂⁻¹ by walking.spd_inverse, once jnp.linalg.inv
+    assert gait_run.batch_system([(p, 24.0, bristle.amplitude)]).M.ndim == 3
+    monkeypatch.setattr(gait_run, "_COMPILED", {})
+    gait._run_items([(p, 24.0, bristle.amplitude)], gait_run.wk.MoreauJean(steps_per_cycle=200), 3, 1, False)
+    [(run, parallel)] = gait_run._COMPILED.values()
+    assert parallel and gait_run.side_by_side_safe(run.as_text())
+    # the test sees a LAPACK call where there is one
+    lapack = jax.jit(jax.vmap(jnp.linalg.inv)).lower(jnp.eye(3)[None].repeat(4, 0)).compile().as_text()
+    assert not gait_run.side_by_side_safe(lapack)
+
+
+def test_batches_of_a_program_with_a_custom_call_run_one_after_another(monkeypatch):
+    p = gait.prepare(load(_design(60, 30)))
+    items = [(p, f, 40.0) for f in (200.0, 240.0)]
+    monkeypatch.setattr(gait_run, "_COMPILED", {})
+    monkeypatch.setattr(gait_run, "side_by_side_safe", lambda text: False)
+    monkeypatch.setattr(gait_run, "BATCH", 1)
+    monkeypatch.setattr(gait_run, "cores", lambda: 2)
+
+    def no_threads(*a, **k):
+        raise AssertionError("batches of this program must not run side by side")
+
+    monkeypatch.setattr(gait_run, "ThreadPoolExecutor", no_threads)
+    gaits = gait._run_items(items, gait_run.wk.MoreauJean(steps_per_cycle=200), 4, 2, False)
+    assert [g.frequency_hz for g in gaits] == [200.0, 240.0]
+
+
 def test_two_peaks_within_their_standard_errors_are_flagged_as_tied():
     """A curve whose second peak lies within two combined standard errors of the first names it
     (``tied_peaks``, flag ``peak_ambiguous``); a clearly lower one, or the peak's own neighbour, does not."""

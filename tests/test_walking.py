@@ -202,3 +202,19 @@ def test_robot_file_words_name_engine_values():
         wk.contact_law_of("sticky", jnp.zeros(2))
     with pytest.raises(TypeError):
         wk.WAVEFORMS["saw"] = wk.Sine()  # type: ignore[index]  (the registry is read-only)
+
+
+@pytest.mark.parametrize("n", [1, 4, 30])
+def test_spd_inverse_is_the_inverse_of_an_spd_matrix_like_the_step_matrix(n):
+    """walking.spd_inverse (Gauss–Jordan, no pivoting, no LAPACK call) against NumPy's LU inverse, on
+    M + θhC + θ²h²K-like matrices: a mass-like diagonal spread over two decades plus a stiff PSD part."""
+    from softbot.analyses.walking import spd_inverse
+
+    rng = np.random.default_rng(n)
+    B = rng.normal(size=(n, n))
+    A = np.diag(rng.uniform(1e-2, 1.0, n)) + 1e-3 * (B @ B.T)
+    X = np.asarray(spd_inverse(jnp.asarray(A)))
+    ref = np.linalg.inv(A)
+    # inverses of the same matrix agree to a few ulps times its condition number
+    assert np.abs(X - ref).max() <= 1e-13 * np.linalg.cond(A) * np.abs(ref).max()
+    np.testing.assert_allclose(X @ A, np.eye(n), atol=1e-13 * np.linalg.cond(A))

@@ -80,14 +80,17 @@ EIGEN_FLAG = "--xla_cpu_multi_thread_eigen"
 def single_threaded_eigen() -> None:
     """``--xla_cpu_multi_thread_eigen=false`` added to ``XLA_FLAGS`` (a value the user set is kept).
 
-    Why: with XLA's multithreaded Eigen pool, two batches of the walking engine run side by side from two
-    threads (``softbot.analyses.gait_run``) once hung for good in a test run (2026-12-24, jaxlib 0.10.2:
-    both threads waiting on their results, every pool thread idle waiting for work, no CPU used); the same
-    wedge of that pool on vmapped programs is reported elsewhere, and the flag is what avoids it. It costs
+    Why: a kernel that splits its work over XLA's CPU pool and waits for the parts from one of that pool's
+    threads can deadlock when programs run side by side from several threads (softbot's batches, one per
+    core: ``softbot.analyses.gait_run``), since every pool thread may end up waiting. Eigen's multithreaded
+    dots and convolutions do so; the flag keeps them on their own thread. (The walking runs that hung in
+    CI twice, 2026-12-24, were the other such kernel, jaxlib's batched LAPACK calls: gdb showed both pool
+    threads in ``jax::ParallelBatchMap``, the flag set; the walking program now makes no custom call,
+    ``walking.spd_inverse``, and ``gait_run.side_by_side_safe`` runs one that does batch by batch.) It costs
     nothing measurable here (the leg study 45.3 s with it, 43.0 s without, one run each): softbot's
-    parallelism is its batches, one per core, not Eigen's. Read when JAX starts its CPU backend, so it acts
-    where ``configure`` runs before the first computation (the ``softbot`` command, the tests); the
-    processes this one starts inherit it."""
+    parallelism is its batches, not Eigen's. Read when JAX starts its CPU backend, so it acts where
+    ``configure`` runs before the first computation (the ``softbot`` command, the tests); the processes
+    this one starts inherit it."""
     flags = os.environ.get("XLA_FLAGS", "")
     if EIGEN_FLAG not in flags:
         os.environ["XLA_FLAGS"] = f"{flags} {EIGEN_FLAG}=false".strip()

@@ -81,23 +81,36 @@ def _run_many(sys_b: wk.WalkingSystem, q0s: Any, coms: Any, steps: Any, n_transi
 BATCH = 256  # systems per vmapped call: larger batches fall out of the CPU's caches (1.1e6 vs 2e6 steps/s)
 
 
-_COMPILED: dict[Any, Any] = {}
+_COMPILED: dict[Any, tuple[Any, bool]] = {}
 
 
 _COMPILING = threading.Lock()
 
 
-def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_measure: int, n_full: int) -> Any:
+def side_by_side_safe(hlo_text: str) -> bool:
+    """Whether batches of a compiled program (its optimised HLO text) may run from several threads at once:
+    not if it makes a custom call (LAPACK's ``lapack_*_ffi`` above all). Such a call splits its batch
+    over XLA's CPU pool and waits for the parts from a thread of that pool: two at once, on two cores,
+    left no thread to run the parts, and both waited for ever (a cold CI run hung so, twice, in the
+    bristle robot's speed peaks; gdb showed both pool threads in ``jax::ParallelBatchMap``). The walking
+    program has no custom call (``walking.spd_inverse``); this keeps a later one from hanging it."""
+    return "custom_call_target=" not in hlo_text
+
+
+def _compiled(args: tuple[Any, ...], solver: wk.MoreauJean, n_transient: int, n_measure: int,
+              n_full: int) -> tuple[Any, bool]:
     """``_run_many`` compiled for batches shaped like ``args`` (kept: compiled once per shape and
-    measured length in a process), so that the batches' threads call one executable; it is called as
-    ``run(*args, steps, n_transient)`` (``_counts``)."""
+    measured length in a process), so that the batches' threads call one executable, and whether its
+    batches may run side by side (``side_by_side_safe``); it is called as ``run(*args, steps,
+    n_transient)`` (``_counts``)."""
     solver = dataclasses.replace(solver, steps_per_cycle=SAVES)  # the steps are a traced argument
     leaves, tree = jax.tree_util.tree_flatten(args)
     key = (tree, tuple((np.shape(x), np.result_type(x)) for x in leaves), solver, n_measure, n_full)
     with _COMPILING:  # batches of threads side by side (softbot.studies.engines.sweep) compile it once
         if key not in _COMPILED:
-            _COMPILED[key] = _run_many.lower(*args, *_counts(solver.steps_per_cycle, n_transient), solver,
-                                             n_measure, n_full, SAVES).compile()
+            run = _run_many.lower(*args, *_counts(solver.steps_per_cycle, n_transient), solver,
+                                  n_measure, n_full, SAVES).compile()
+            _COMPILED[key] = (run, side_by_side_safe(run.as_text()))
         return _COMPILED[key]
 
 
@@ -147,7 +160,7 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
         return batch_system(part + [part[-1]] * pad), padded(q0s), padded(coms)
 
     first = batch_args(starts[0])
-    run = _compiled(first, solver, n_cyc - n_meas, n_meas, n_full)
+    run, parallel = _compiled(first, solver, n_cyc - n_meas, n_meas, n_full)
 
     def one_batch(k: int) -> Any:
         n = min(size, len(items) - starts[k])
@@ -155,7 +168,7 @@ def _run_items(items: list[tuple[Prepared, float, float]], solver: wk.MoreauJean
                                  *_counts(solver.steps_per_cycle, n_cyc - n_meas)))
         return jax.tree_util.tree_map(lambda x: x[:n], res)
 
-    if len(starts) == 1 or workers == 1:
+    if len(starts) == 1 or workers == 1 or not parallel:
         chunks = [one_batch(k) for k in range(len(starts))]
     else:
         with ThreadPoolExecutor(max_workers=min(workers, len(starts))) as pool:

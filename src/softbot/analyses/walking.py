@@ -224,6 +224,28 @@ class MoreauJean:
     iterations: int = static_field(default=10)
 
 
+def spd_inverse(A: Array) -> Array:
+    """The inverse of a symmetric positive definite matrix by Gauss–Jordan elimination without pivoting
+    (stable for SPD matrices: every pivot is a positive Schur complement), in plain XLA operations.
+
+    Why not ``jnp.linalg.inv``: on a CPU it is a LAPACK call (``getrf``/``trsm``) that, batched under
+    ``vmap``, splits its batch over XLA's intra-op thread pool and waits for it. Two walking runs side by
+    side (``gait_run._run_items``) each did so from a thread of that pool; with two cores the pool had
+    no thread left to run the parts, and both waited for ever (a cold CI run hung so, twice: gdb showed
+    both pool threads in ``jax::ParallelBatchMap`` under ``lapack_dgetrf_ffi``/``lapack_dtrsm_ffi``).
+    The walking program now has no custom call at all (a test checks its compiled text)."""
+    n = A.shape[-1]
+
+    def eliminate(k: Any, X: Array) -> Array:
+        p = X[k, k]
+        row = X[k].at[k].set(1.0) / p
+        col = X[:, k].at[k].set(0.0)
+        X = X.at[:, k].set(0.0) - col[:, None] * row[None, :]
+        return X.at[k].set(row)
+
+    return jax.lax.fori_loop(0, n, eliminate, A)
+
+
 def operators(system: WalkingSystem, solver: MoreauJean, steps: Array | None = None) -> StepOperators:
     """The step's operators at ``solver.steps_per_cycle`` steps per drive period, or at ``steps`` (a
     traced count: one compiled run serves every time step, softbot.analyses.gait_run)."""
@@ -235,7 +257,7 @@ def operators(system: WalkingSystem, solver: MoreauJean, steps: Array | None = N
         Minv = 1.0 / Mh
         WMinv = W * Minv[None, :]
     else:
-        Minv = jnp.linalg.inv(Mh)
+        Minv = spd_inverse(Mh)
         WMinv = W @ Minv
     return StepOperators(h=h, Minv=Minv, W=W, G=WMinv @ W.T, WMinv=WMinv)
 
