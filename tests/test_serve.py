@@ -470,3 +470,23 @@ def test_softbot_serve_prints_its_loopback_address_and_answers(capsys):
     line = cli_error(capsys, ["serve", "--port", "70000"])
     assert line == "softbot serve: error: --port: must be from 0 to 65535, got 70000"
     assert cli_error(capsys, ["serve", "no/such/dir"]).startswith("softbot serve: error: ROBOT: no such robot file")
+
+
+@pytest.mark.parametrize(("raised", "shown"), [
+    (answers.Failed("ValueError: no design within 0.1 mm"), "softbot design-chain: ValueError: no design within 0.1 mm"),
+    (KeyError("x"), "softbot design-chain: KeyError: 'x'"),
+])
+def test_a_failed_job_says_its_failure_once(raised, shown):
+    """A design worker's failure comes back in words already (``TypeName: message``): the page shows it as
+    it is, not as 'RuntimeError: ValueError: ...'; another exception is named once."""
+    from softbot.interfaces.serve.jobs import Jobs
+
+    def work(tell, cancelled):
+        raise raised
+
+    job = Jobs().start("design-chain", work, lambda c, e: {})
+    for _ in range(200):
+        if job.state != "running":
+            break
+        time.sleep(0.01)
+    assert job.state == "failed" and job.error == {"error": shown, "field": None}

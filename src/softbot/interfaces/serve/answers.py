@@ -424,3 +424,8 @@ def speed_map(path: Path, fields: Fields, progress: Callable[[float, str], None]
 
 class Cancelled(Exception):
     """A job stopped at a person's request."""
+
+
+class Failed(Exception):
+    """A job's failure already put in words (a design worker's ``TypeName: message``, or how its process
+    ended): shown as it is, not wrapped in another exception's name."""

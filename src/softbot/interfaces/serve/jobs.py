@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from softbot.errors import InputError
-from softbot.interfaces.serve.answers import Cancelled
+from softbot.interfaces.serve.answers import Cancelled, Failed
 
 Work = Callable[[Callable[[float, str], None], Callable[[], bool]], dict[str, Any]]
 
@@ -75,8 +75,8 @@ class Jobs:
                 job.state, job.error = "failed", error_of(command, exc)
                 job.text = job.error["error"]
             except Exception as exc:  # shown on the page, not lost in a thread
-                job.state, job.error = "failed", {"error": f"softbot {command}: {type(exc).__name__}: {exc}",
-                                                  "field": None}
+                said = str(exc) if isinstance(exc, Failed) else f"{type(exc).__name__}: {exc}"
+                job.state, job.error = "failed", {"error": f"softbot {command}: {said}", "field": None}
                 job.text = job.error["error"]
             finally:
                 job.finished = time.monotonic()

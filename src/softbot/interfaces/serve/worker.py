@@ -44,7 +44,7 @@ class Search:
             self.process.kill()
 
     def run(self, tell: Callable[[float, str], None], cancelled: Callable[[], bool]) -> dict[str, Any]:
-        from softbot.interfaces.serve.answers import Cancelled
+        from softbot.interfaces.serve.answers import Cancelled, Failed
 
         if self.stopped:
             raise Cancelled()
@@ -82,10 +82,10 @@ class Search:
             if "input_error" in last:
                 raise InputError(last["input_error"]["field"], last["input_error"]["message"])
             if "failed" in last:
-                raise RuntimeError(last["failed"])
+                raise Failed(last["failed"])
             err.seek(0)
             tail = [ln for ln in err.read().splitlines() if ln.strip()][-1:]
-            raise RuntimeError(f"the search's process ended with code {code}{': ' + tail[0] if tail else ''}")
+            raise Failed(f"the search's process ended with code {code}{': ' + tail[0] if tail else ''}")
 
 
 def _orphaned() -> None:
