@@ -473,7 +473,8 @@ def test_softbot_serve_prints_its_loopback_address_and_answers(capsys):
 
 
 @pytest.mark.parametrize(("raised", "shown"), [
-    (answers.Failed("ValueError: no design within 0.1 mm"), "softbot design-chain: ValueError: no design within 0.1 mm"),
+    (answers.Failed("ValueError: no design within 0.1 mm"),
+     "softbot design-chain: ValueError: no design within 0.1 mm"),
     (KeyError("x"), "softbot design-chain: KeyError: 'x'"),
 ])
 def test_a_failed_job_says_its_failure_once(raised, shown):
