@@ -233,7 +233,19 @@ def test_a_large_batch_solved_from_several_threads_equals_one_thread(monkeypatch
     on_cpu = jax.devices()[0].platform == "cpu"
     assert eq.cpu_threads(n, 64) == ((os.cpu_count() or 1) if on_cpu else 1)  # one thread per core, on a CPU
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 3)
+    programs: list[str] = []
+
+    def seen(call, arrays, *a, **k):  # the program the threads run (here at the whole batch's size)
+        programs.append(jax.jit(call).lower(*arrays).compile().as_text())
+        return eq.threaded(call, arrays, *a, **k)
+
+    import softbot.analyses.chain_batch as cb
+
+    monkeypatch.setattr(cb, "threaded", seen)
     split = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
+    # programs run side by side make no custom call: a batched LAPACK call splits its batch over XLA's pool
+    # and waits for it, and two at once deadlocked that pool in CI (softbot.analyses.gait_run.side_by_side_safe)
+    assert programs and all("custom_call_target=" not in t for t in programs)
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 1)
     one = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
     for a, b in zip((split.theta, split.tip, split.tip_axis, split.ok), (one.theta, one.tip, one.tip_axis, one.ok),

@@ -315,7 +315,11 @@ def threaded(call: Callable[..., Any], arrays: tuple[Any, ...], batch_size: int 
     the rows'. On a CPU one XLA map runs on one core: equal parts of the rows dispatched from as many Python
     threads run side by side (1.7x on 2 cores); every row's numbers are its own, bit for bit. ``pad``: the
     rows (of each part) rounded up to one of a few sizes (``bucket``), for callers whose row count
-    changes from call to call (each size is a compile)."""
+    changes from call to call (each size is a compile). ``call`` must make no custom call (no batched
+    LAPACK: ``jnp.linalg.solve``, ``eigh``): such a call splits its batch over XLA's CPU pool and waits
+    for it, and programs doing so side by side can leave the pool no thread to run the parts
+    (``softbot.analyses.gait_run.side_by_side_safe``); the chain solves use their own LDLᵀ, and a test
+    checks the compiled program."""
     n = len(arrays[0])
     parts = cpu_threads(n, batch_size)
     size = -(-n // parts) if n else 0
