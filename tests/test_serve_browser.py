@@ -191,6 +191,25 @@ def test_chain_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys)
     shot(page, "chain-bad-field")
 
 
+def test_chain_page_refusal_quoting_no_input_marks_the_whole_group(page, server, capsys, tmp_path):
+    """A block left empty (no ID, no D, L, λ1) is refused on blocks.1, quoting no input's value: every input of
+    the blocks' ID and D, L, λ1 columns is marked: not a guess (the first ID, 63, which is fine), nor φ's."""
+    page.goto(f"{server}/chain")
+    settled(page)
+    page.locator("#blocks tbody tr").nth(1).locator("input.id").fill("")
+    assert settled(page, state=("error",)) == "error"
+    chain = tmp_path / "empty_block.toml"  # the chain the page sends, as a file: its blocks are not all IDs
+    chain.write_text('kind = "chain"\nname = "empty block"\nblocks = [63, {}, 4]\n')
+    capsys.readouterr()
+    assert main(["chain", str(chain)]) == 2
+    line = capsys.readouterr().err.strip()
+    slot = page.locator(".field-error[data-fields~='--ids']")
+    assert slot.is_visible() and slot.inner_text() == line
+    marked = page.locator("input.bad").evaluate_all("els => els.map(e => e.className.replace(' bad', ''))")
+    assert sorted(marked) == sorted(["id", "D", "L", "lambda1"] * 3)  # three rows; no φ, no drive or load
+    shot(page, "chain-empty-block")
+
+
 def test_frame_page_shows_the_cli_modes_and_response(page, server, capsys):
     page.goto(f"{server}/frame")
     assert settled(page) == "ready"

@@ -42,6 +42,16 @@ const softbot = (() => {
     document.body.classList.remove("stale");
   }
 
+  // an error slot's inputs: the label's just before it, or what its data-inputs names in its fieldset (the
+  // chain's table columns); never the whole fieldset, which holds other fields too
+  function groupOf(slot) {
+    const any = "input, select, textarea";
+    if (slot.dataset.inputs) return [...slot.parentElement.querySelectorAll(slot.dataset.inputs)];
+    const before = slot.previousElementSibling;
+    if (!before || before.classList.contains("field-error")) return [];
+    return before.matches(any) ? [before] : [...before.querySelectorAll(any)];
+  }
+
   function showError(err) {
     clearErrors();
     const line = err.error || "error";
@@ -53,12 +63,12 @@ const softbot = (() => {
     if (slot) {
       slot.textContent = line;
       slot.hidden = false;
-      // the input the message quotes (a chain's wrong ID, say), else the first of the field's group
-      const inputs = [...slot.parentElement.querySelectorAll("input, select")];
+      // the input the message quotes (a chain's wrong ID, say); quoting none, any of the group may be the
+      // wrong one, so all are marked
+      const inputs = groupOf(slot);
       const said = ` ${(err.message || line).replace(/['",;:]/g, " ")} `;
       const quoted = inputs.find((i) => i.value.trim() && said.includes(` ${i.value.trim()} `));
-      const input = quoted || inputs[0];
-      if (input) input.classList.add("bad");
+      (quoted ? [quoted] : inputs).forEach((i) => i.classList.add("bad"));
     }
     setText("error", line);
     document.body.classList.add("stale");  // the numbers shown are the last good input's, not this one's
@@ -174,11 +184,52 @@ const softbot = (() => {
     }
   }
 
+  // A design page's search as a server job, one code for both pages: #go starts it with fields(), #progress
+  // follows it, #stop cancels it (the server ends the search's process; the poll then shows it cancelled),
+  // show() gets a done job's answer. body.dataset.state: "busy", then the job's end state ("error": refused
+  // before it started); window.lastFields, lastJob and lastAnswer are for the tests.
+  function designJob(path, fields, show) {
+    const go = document.getElementById("go");
+    const stop = document.getElementById("stop");
+    let running = null;
+
+    async function poll(id) {
+      const s = await (await fetch(`/api/jobs/${id}`)).json();
+      document.getElementById("progress").value = s.progress;
+      setText("progress-text", `${s.text} (${fmt(s.elapsed_s, 3)} s)`);
+      if (s.state === "running") { setTimeout(() => poll(id), 300); return; }
+      running = null;
+      go.disabled = false;
+      stop.disabled = true;
+      if (s.state === "done") { clearErrors(); learnUnits(s.result); show(s.result.answer); window.lastAnswer = s.result.answer; }
+      else if (s.state === "failed") showError(s.error);
+      window.lastJob = id;
+      document.body.dataset.state = s.state;
+    }
+
+    go.onclick = async () => {
+      clearErrors();
+      document.body.dataset.state = "busy";
+      window.lastFields = fields();
+      const r = await fetch(path, {method: "POST", headers: {"Content-Type": "application/json"},
+                                   body: JSON.stringify(window.lastFields)});
+      const s = await r.json();
+      if (!r.ok) { showError(s); document.body.dataset.state = "error"; return; }
+      running = s.id;
+      go.disabled = true;
+      stop.disabled = false;
+      poll(s.id);
+    };
+    stop.onclick = async () => {
+      if (running !== null) await fetch(`/api/jobs/${running}`, {method: "DELETE"});
+    };
+  }
+
   function debounce(fn, ms) {
     let t = null;
     return (...a) => { clearTimeout(t); t = setTimeout(() => fn(...a), ms); };
   }
 
   return {nav, ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, reasonText,
-          graspFields, graspNames: GRASP_FIELDS.map((f) => f[0]), debounce};
+          graspFields, graspNames: GRASP_FIELDS.map((f) => f[0]), designJob, debounce};
 })();
