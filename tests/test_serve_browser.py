@@ -247,6 +247,13 @@ def test_frame_page_walks_the_speed_curve_over_the_estimate(page, server):
     for f in walked["flags"]:  # the walked curve's flags beside it
         assert page.locator(f"#walk-flags [data-flag='{f['name']}']").count() == 1
     shot(page, "frame-walked")
+    # a walk's refusal of --freq is shown in the walking section, not beside the robot's own frequencies
+    page.locator("#walk-freq").fill("20,abcHz")
+    page.locator("#walk-go").click()
+    page.wait_for_function("document.body.dataset.walk === 'failed'", timeout=60e3)
+    assert page.locator("#walking .field-error[data-fields~='--freq']").is_visible()
+    assert page.locator("#walk-freq").evaluate("e => e.classList.contains('bad')")
+    assert page.locator(".field-error[data-fields='--freq freq']").is_hidden()
 
 
 def test_walk_page_runs_a_job_with_progress(page, server, capsys):

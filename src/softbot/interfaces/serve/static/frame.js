@@ -120,7 +120,7 @@ async function walkPoll() {
     window.lastWalk = walked;
     S.flagBadges(walked.flags || [], "walk-flags");  // the walked curve's own flags, beside it
     if (response) showResponse(response);
-  } else if (s.state === "failed") S.showError(s.error);
+  } else if (s.state === "failed") S.showError(s.error, document.getElementById("walking"));
   document.body.dataset.walk = s.state;
 }
 
@@ -134,7 +134,7 @@ async function walkCurve() {
   const r = await fetch("/api/jobs/walk", {method: "POST", headers: {"Content-Type": "application/json"},
                                            body: JSON.stringify(f)});
   const s = await r.json();
-  if (!r.ok) { S.showError(s); document.body.dataset.walk = "failed"; return; }
+  if (!r.ok) { S.showError(s, document.getElementById("walking")); document.body.dataset.walk = "failed"; return; }
   walkJob = s.id;
   document.getElementById("walk-go").disabled = true;
   document.getElementById("walk-stop").disabled = false;

@@ -52,14 +52,17 @@ const softbot = (() => {
     return before.matches(any) ? [before] : [...before.querySelectorAll(any)];
   }
 
-  function showError(err) {
+  // within: the page section that asked (the frame page has a --freq in its robot and its walking section):
+  // its slots first, then the page's
+  function showError(err, within) {
     clearErrors();
     const line = err.error || "error";
     const field = err.field || "";
     // a field may be named "--ids", "ids", "blocks.2.D" or "block 2: D"; the page's inputs say which they are
-    const slot = [...document.querySelectorAll(".field-error")].find((e) =>
-      (e.dataset.fields || "").split(" ").some((f) => f && (field === f || field.startsWith(f + ":") ||
-                                                             field.startsWith(f + "."))));
+    const names = (e) => (e.dataset.fields || "").split(" ").some((f) => f && (field === f ||
+      field.startsWith(f + ":") || field.startsWith(f + ".")));
+    const slots = (root) => [...root.querySelectorAll(".field-error")].find(names);
+    const slot = (within && slots(within)) || slots(document);
     if (slot) {
       slot.textContent = line;
       slot.hidden = false;
