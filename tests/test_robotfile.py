@@ -128,6 +128,10 @@ BAD = [
     ('kind = "chain"\nblocks = [63]\n[block]\ntoo = "3 um"\n', "block.too"),
     ('kind = "chain"\nblocks = [63]\nvoltage = "2:1:0.1 kV"\n', "voltage"),
     ('kind = "chain"\n', "blocks"),
+    # a block is a design ID or a table: a table's own problem is named, not "blocks.1.int: should be an integer"
+    ('kind = "chain"\nblocks = [63, { D = "0.44 mm", lambda1 = 2.1 }]\n', "blocks.1.L: missing"),
+    ('kind = "chain"\nblocks = [63, { D = "0.44 mm", L = "9 mm", lambda1 = 2.1, Q = 1 }]\n', "blocks.1.Q: unknown key"),
+    ('kind = "chain"\nblocks = [63, 2.5]\n', "blocks.1: Input should be a valid integer"),
 ]
 
 
