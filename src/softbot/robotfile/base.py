@@ -61,8 +61,11 @@ def _problem(errors: list[Any]) -> tuple[tuple[Any, ...], Any]:
         loc = tuple(err["loc"])
         same = [e for e in errors if tuple(e["loc"][:i]) == loc[:i] and len(e["loc"]) > i]
         if _is_tag(loc[i], models) and len({e["loc"][i] for e in same if _is_tag(e["loc"][i], models)}) > 1:
-            value = next((e.get("input") for e in same if tuple(e["loc"]) == loc[:i + 1]), None)
-            fit = [e for e in same if _is_tag(e["loc"][i], models) and _branch_fits(e["loc"][i], value)]
+            # the value itself is the input of an error that ends at a branch's tag (a scalar branch's);
+            # without one, the first error's branch is kept rather than a guess from a missing value
+            ends = [e for e in same if tuple(e["loc"]) == tuple(e["loc"][:i]) + (e["loc"][i],)]
+            fit = [e for e in same if ends and _is_tag(e["loc"][i], models)
+                   and _branch_fits(e["loc"][i], ends[0].get("input"))]
             tag = (fit[0] if fit else err)["loc"][i]
             errors = [{**e, "loc": tuple(e["loc"][:i]) + tuple(e["loc"][i + 1:])} for e in same
                       if e["loc"][i] == tag]
