@@ -82,3 +82,23 @@ def test_creep_cli_refusals(tmp_path, capsys, extra, needle):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1
+
+
+def test_a_creeping_block_is_held_against_the_block_envelope(tmp_path, capsys):
+    # the film's own flags come from the creeping law at its state; the rods', caps', voltages' and load's
+    # from the block's envelope, as `softbot block` without --film has them: 25 g is past the 21 g the
+    # paper's model was tuned on, and the answer says so (before, a creeping answer carried the film's only)
+    import json
+
+    from softbot.interfaces.cli.main import main
+
+    params = tmp_path / "film.toml"
+    params.write_text('[film]\nkind = "elastomer"\nlaw = "viscohyperelastic"\nmodel = "neo_hookean+maxwell"\n'
+                      '[film.parameters]\n"eq.mu" = "60 kPa"\n"b1.mu" = "90 kPa"\n"b1.t_relax" = "5 s"\n')
+    argv = ["block", "--D", "0.31mm", "--L", "15mm", "--lambda1", "2.1", "--set", "t0=200um", "--set", "eps_r=4.7",
+            "--film", str(params), "--voltage-step", "1kV", "--duration", "60s", "--steps", "20"]
+    assert main([*argv, "--load", "25g", "--json"]) == 0
+    names = [f["name"] for f in json.loads(capsys.readouterr().out)["flags"]]
+    assert "payload_above_calibrated" in names and names.count("payload_above_calibrated") == 1
+    assert main([*argv, "--load", "1g", "--json"]) == 0
+    assert "payload_above_calibrated" not in [f["name"] for f in json.loads(capsys.readouterr().out)["flags"]]

@@ -25,11 +25,13 @@ _field = jax.jit(jax.vmap(blk.field_in_film, in_axes=(0, 0, None)))
 
 
 def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: float | np.ndarray,
-                theta: np.ndarray, field: np.ndarray | None = None) -> tuple[Flag, ...]:
+                theta: np.ndarray, field: np.ndarray | None = None, film: bool = True) -> tuple[Flag, ...]:
     """Flags of one answer: ``blocks`` the SI values of each block (base to tip), ``theta`` (K,) for one
     block or (K, m) for a chain, ``field`` the film field per point and block (V/m; computed from
     ``theta`` when not given, so an answer built on blocks, a grasp say, carries their breakdown flag
-    too). NaN points (past a fold) are not checked."""
+    too). NaN points (past a fold) are not checked. ``film=False`` leaves the film's field and tension
+    out: a creeping film's answer checks them with its own law at its own state
+    (``block_creep.history_flags``), which the blocks' hyperelastic film here is not."""
     v = np.atleast_1d(np.asarray(voltage, dtype=float))
     th = np.asarray(theta, dtype=float).reshape(len(v), -1)
     strain = np.concatenate([
@@ -40,13 +42,15 @@ def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: f
     inputs = [envelope_inputs(b) for b in blocks]
     for q in ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction"):
         values[q] = np.array([x[q] for x in inputs])
+    values["cap_contact"] = np.concatenate([_cap_contact(th[:, i], {**PAPER_DEFAULTS, **b})
+                                            for i, b in enumerate(blocks)])
+    if not film:
+        return validity.BLOCKS.check(values)
     if field is None:
         field = np.stack([np.asarray(_field(jnp.asarray(th[:, i]), jnp.asarray(v), blk.make_block(b)))
                           for i, b in enumerate(blocks)], axis=1)
     values["film_field"] = np.asarray(field, dtype=float)
     values["breakdown_field"] = float(min({**PAPER_DEFAULTS, **b}["E_breakdown"] for b in blocks))
-    values["cap_contact"] = np.concatenate([_cap_contact(th[:, i], {**PAPER_DEFAULTS, **b})
-                                            for i, b in enumerate(blocks)])
     values["film_tension"] = np.concatenate([
         np.asarray(_tension(jnp.asarray(th[:, i]), jnp.asarray(v), blk.make_block(b)))
         for i, b in enumerate(blocks)

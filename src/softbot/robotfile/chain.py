@@ -95,6 +95,18 @@ class ChainSpec(Strict):
 
 
 @dataclass(frozen=True)
+class VoltageHistory:
+    """A creeping block's voltage history (``softbot block --film``): a step to, a ramp to, or a
+    square wave 0/``amplitude`` (V) over ``duration`` (s), in ``steps`` time steps."""
+
+    kind: str  # step, ramp or square
+    amplitude: float
+    duration: float
+    period: float | None
+    steps: int
+
+
+@dataclass(frozen=True)
 class ChainInputs:
     """A chain of blocks and its loading, in SI, read from a file or from flags (nothing built yet)."""
 
@@ -106,6 +118,7 @@ class ChainInputs:
     voltages: np.ndarray  # V, increasing
     load: float  # N, tip weight
     force: np.ndarray | None  # (3,) N, tip force in the base frame
+    history: VoltageHistory | None = None  # --film: the voltage history the chain answers in time
 
 
 @dataclass(frozen=True)
@@ -221,8 +234,10 @@ def read_chain(doc: dict[str, Any] | None, flags: dict[str, Any] | None = None) 
         raise InputError(load_field, "chain takes one load")
     force_text, force_field = _pick(flags, "force", spec.tip.force, "tip.force")
     force = None if force_text is None else tip_force(force_text, force_field)
+    history = flags.get("history")  # --film's voltage history, read last (as softbot block reads it)
     return ChainInputs(name=spec.name, ids=ids, values=values, parameters=sets, phi=phi,
-                       voltages=voltages, load=float(loads[0]), force=force)
+                       voltages=voltages, load=float(loads[0]), force=force,
+                       history=None if history is None else read_voltage_history(**history))
 
 
 def _spec(doc: dict[str, Any] | None) -> ChainSpec:
@@ -319,12 +334,15 @@ class BlockInputs:
     values: dict[str, float]  # the block's parameters as given (D, L, lambda1 and the --set ones)
     voltages: np.ndarray  # V, increasing
     load: float  # N, hanging from the tip
+    history: VoltageHistory | None = None  # --film: the voltage history the block answers in time
 
 
-def read_block(given: dict[str, str], sets: dict[str, str], voltage: str, load: str) -> BlockInputs:
+def read_block(given: dict[str, str], sets: dict[str, str], voltage: str, load: str,
+               history: dict[str, Any] | None = None) -> BlockInputs:
     """``softbot block``'s inputs read in one place: ``given`` the rod and stretch (``--D``, ``--L``,
     ``--lambda1`` as typed), ``sets`` the ``--set`` overrides, the ramp and one tip load (a mass or a
-    force); each refusal names its flag."""
+    force), and for a creeping film (``--film``) its voltage history's flags as typed (``history``: the
+    arguments of ``read_voltage_history``), read last; each refusal names its flag."""
     overrides = parse_overrides(sets)
     values = {
         "D": parse_quantity(given["D"], "length", "--D"),
@@ -337,19 +355,8 @@ def read_block(given: dict[str, str], sets: dict[str, str], voltage: str, load: 
     if loads.size != 1:
         raise InputError("--load", "block takes one load; use `softbot table` for several")
     check_values(values)  # the block against its envelope, once every flag is read
-    return BlockInputs(values=values, voltages=voltages, load=float(loads[0]))
-
-
-@dataclass(frozen=True)
-class VoltageHistory:
-    """A creeping block's voltage history (``softbot block --film``): a step to, a ramp to, or a
-    square wave 0/``amplitude`` (V) over ``duration`` (s), in ``steps`` time steps."""
-
-    kind: str  # step, ramp or square
-    amplitude: float
-    duration: float
-    period: float | None
-    steps: int
+    return BlockInputs(values=values, voltages=voltages, load=float(loads[0]),
+                       history=None if history is None else read_voltage_history(**history))
 
 
 def read_voltage_history(texts: dict[str, str | None], duration: str | None, period: str | None,

@@ -43,12 +43,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
     sets = parse_sets(args.set)
+    from softbot.interfaces.cli.block_creep import history_texts, run_creep
     from softbot.robotfile.chain import read_block
 
-    inputs = read_block({"D": args.D, "L": args.L, "lambda1": args.lambda1}, sets, args.voltage, args.load)
-    if args.film:  # a creeping film answers a voltage history in time (cli/block_creep.py)
-        from softbot.interfaces.cli.block_creep import run_creep
-
+    inputs = read_block({"D": args.D, "L": args.L, "lambda1": args.lambda1}, sets, args.voltage, args.load,
+                        history_texts(args))
+    if inputs.history is not None:  # a creeping film answers a voltage history in time (cli/block_creep.py)
         return run_creep(args, inputs)
     import numpy as np
 

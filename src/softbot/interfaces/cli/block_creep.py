@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from softbot.interfaces.cli.common import check_png_path, print_result
+from softbot.interfaces.cli.common import print_result
 
 
 def add_creep_options(p: argparse.ArgumentParser) -> None:
@@ -24,11 +24,13 @@ def add_creep_options(p: argparse.ArgumentParser) -> None:
                    help="relaxed (default): the film has sat at 0 V long enough to relax; fresh: stretched at t = 0")
 
 
-def _read_history(args: argparse.Namespace) -> Any:
-    from softbot.robotfile.chain import read_voltage_history
-
-    return read_voltage_history({k: getattr(args, f"voltage_{k}") for k in ("step", "ramp", "square")},
-                                args.duration, args.period, args.steps)
+def history_texts(args: argparse.Namespace) -> dict[str, Any] | None:
+    """The voltage history's flags as typed, for the block's or chain's reader to read with the rest
+    (``robotfile.chain.read_voltage_history``'s arguments); None without ``--film``."""
+    if not args.film:
+        return None
+    return {"texts": {k: getattr(args, f"voltage_{k}") for k in ("step", "ramp", "square")},
+            "duration": args.duration, "period": args.period, "steps": args.steps}
 
 
 def _deg(x: float) -> str:
@@ -38,14 +40,13 @@ def _deg(x: float) -> str:
 
 
 def run_creep(args: argparse.Namespace, inputs: Any) -> int:
-    """``inputs`` the block's (``softbot.robotfile.chain.BlockInputs``); the history from the flags."""
-    check_png_path(args.plot)
-    history = _read_history(args)
+    """``inputs`` the block's with its voltage history (``softbot.robotfile.chain.BlockInputs``)."""
     import numpy as np
 
     from softbot.studies.kinds.block import creeping_block
 
-    answer = creeping_block(inputs, args.film, history, initial=args.film_state)
+    answer = creeping_block(inputs, args.film, initial=args.film_state)
+    history = inputs.history
     r = answer.creep
     if args.plot:
         _plot(args.plot, r, f"block with film {answer.film} ({answer.model}), {history.kind} to "
@@ -62,15 +63,14 @@ def run_creep(args: argparse.Namespace, inputs: Any) -> int:
 
 
 def run_chain_creep(args: argparse.Namespace, c: Any) -> int:
-    """``softbot chain ... --film PARAMS.toml``: the chain read by ``robotfile.chain.read_chain`` (``c``),
-    its every block's film the fitted law, answering the voltage history in time."""
-    check_png_path(args.plot)
-    history = _read_history(args)
+    """``softbot chain ... --film PARAMS.toml``: the chain read by ``robotfile.chain.read_chain`` (``c``)
+    with its voltage history, its every block's film the fitted law, answering the history in time."""
     import numpy as np
 
     from softbot.studies.kinds.chain import creeping_chain
 
-    answer = creeping_chain(c, args.film, history, initial=args.film_state)
+    answer = creeping_chain(c, args.film, initial=args.film_state)
+    history = c.history
     r = answer.creep
     label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
     title = f"chain {label} with film {answer.film} ({answer.model}), {history.kind} to {history.amplitude / 1e3:g} kV"

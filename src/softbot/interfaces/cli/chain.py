@@ -42,10 +42,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     select_device(args.device)
     check_png_path(args.plot)
+    from softbot.interfaces.cli.block_creep import history_texts, run_chain_creep
     from softbot.robotfile.chain import read_chain
 
     flags = {"ids": args.ids, "phi": args.phi, "voltage": args.voltage, "load": args.load, "force": args.force,
-             "sets": overrides(args)}
+             "sets": overrides(args), "history": history_texts(args)}
     if args.robot is None:
         if args.ids is None:
             raise InputError("--ids", "required (design IDs from base to tip, e.g. 63,35,4) without a robot file")
@@ -53,9 +54,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         doc = load_robot_file(args.robot)
     c = read_chain(doc, flags)
-    if args.film:
-        from softbot.interfaces.cli.block_creep import run_chain_creep
-
+    if c.history is not None:  # a creeping film answers a voltage history in time (cli/block_creep.py)
         return run_chain_creep(args, c)
     import numpy as np  # the compute layers, once the input read without them is accepted
 

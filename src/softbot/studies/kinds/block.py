@@ -49,17 +49,28 @@ def block(inputs: BlockInputs) -> BlockAnswer:
     return BlockAnswer(inputs=inputs, bend=r, flags=flags)
 
 
-def creeping_block(inputs: BlockInputs, film_path: str, history: VoltageHistory,
-                   initial: str = "relaxed") -> CreepAnswer:
+def creeping_block(inputs: BlockInputs, film_path: str, initial: str = "relaxed") -> CreepAnswer:
     """The block of ``inputs`` with the fitted creeping film of ``film_path`` (``softbot material fit``)
-    along ``history``: its bend in time, from a ``relaxed`` or a ``fresh`` film."""
-    from softbot.analyses.block_creep import creep_block, voltage_history
+    along its voltage history (``inputs.history``): its bend in time, from a ``relaxed`` or a ``fresh``
+    film, held against the block's envelope (rods, caps, voltages, load) beside the film's own flags."""
+    from softbot.analyses.block_creep import creep_block
     from softbot.studies.materials.material_fit import load_params
 
     film = load_params(film_path, "--film")
-    t, v = voltage_history(history.kind, history.amplitude, history.duration, n=history.steps, period=history.period)
+    t, v = history_times(inputs.history)
     r = creep_block(make_block(inputs.values), film.law(), t, v, load=inputs.load, initial=initial)
-    return CreepAnswer(creep=r, film=film.name, model=film.spec.name, parameters=inputs.values)
+    return CreepAnswer(creep=r, film=film.name, model=film.spec.name, parameters=inputs.values,
+                       envelope=block_flags([inputs.values], r.voltage, inputs.load, r.theta, film=False))
+
+
+def history_times(history: VoltageHistory | None) -> tuple[np.ndarray, np.ndarray]:
+    """The times (s) and voltages (V) of a read voltage history (``softbot block/chain --film``)."""
+    from softbot.analyses.block_creep import voltage_history
+
+    if history is None:
+        raise ValueError("a creeping film's answer needs the inputs' voltage history (read with --film)")
+    return voltage_history(history.kind, history.amplitude, history.duration, n=history.steps,
+                           period=history.period)
 
 
 @dataclass(frozen=True)
@@ -73,14 +84,16 @@ class CreepAnswer(Answer):
     parameters: Any = None  # the block's values, or the parameters set for every block of a chain
     chain: bool = False  # a chain's answer (its JSON names the blocks' design IDs)
     ids: Any = None  # the chain's design IDs (None for custom blocks)
+    envelope: tuple[Flag, ...] = ()  # the blocks' envelope (rods, caps, voltages, load) along the history
     inner: ClassVar[str] = "creep"
 
     @property
     def flags(self) -> tuple[Flag, ...]:
-        return tuple(self.creep.flags)
+        return tuple(self.creep.flags) + tuple(self.envelope)
 
     def to_json(self) -> dict[str, Any]:
-        """The command's JSON: the creep result's, with the film, its law and the parameters."""
+        """The command's JSON: the creep result's, with the film, its law and the parameters, and the
+        answer's flags (the film's and the envelope's)."""
         extra = {"film": self.film, "model": self.model}
         extra.update({"ids": self.ids} if self.chain else {})
-        return {**self.creep.to_json(), **json_ready({**extra, "parameters": self.parameters})}
+        return {**self.creep.to_json(), **header(self), **json_ready({**extra, "parameters": self.parameters})}

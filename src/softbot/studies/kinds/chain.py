@@ -13,9 +13,9 @@ from softbot.analyses.bending import BendResult, sweep_chain
 from softbot.analyses.block_envelope import block_flags
 from softbot.models.chain import Chain
 from softbot.results import Flag, header, json_ready
-from softbot.robotfile.chain import ChainInputs, VoltageHistory, build_chain
+from softbot.robotfile.chain import ChainInputs, build_chain
 from softbot.studies.kinds.answer import Answer
-from softbot.studies.kinds.block import CreepAnswer
+from softbot.studies.kinds.block import CreepAnswer, history_times
 
 MODEL = "chain of blocks (Atia et al. 2024, Eqs. 30-38)"
 
@@ -59,16 +59,17 @@ def chain(inputs: ChainInputs, built: Chain | None = None) -> ChainAnswer:
                        flags=block_flags(inputs.values, r.voltage, load, r.theta, r.field))
 
 
-def creeping_chain(inputs: ChainInputs, film_path: str, history: VoltageHistory,
-                   initial: str = "relaxed") -> CreepAnswer:
+def creeping_chain(inputs: ChainInputs, film_path: str, initial: str = "relaxed") -> CreepAnswer:
     """``softbot chain ... --film``: the chain of ``inputs``, its every block's film the fitted creeping law
-    of ``film_path`` (``softbot material fit``), along ``history``: its bend in time."""
-    from softbot.analyses.block_creep import voltage_history
+    of ``film_path`` (``softbot material fit``), along its voltage history (``inputs.history``): its bend
+    in time, held against every block's envelope beside the films' own flags."""
     from softbot.analyses.chain_creep import creep_chain
     from softbot.studies.materials.material_fit import load_params
 
     film = load_params(film_path, "--film")
-    t, v = voltage_history(history.kind, history.amplitude, history.duration, n=history.steps, period=history.period)
+    t, v = history_times(inputs.history)
     r = creep_chain(build_chain(inputs), film.law(), t, v, load=inputs.load, force=inputs.force, initial=initial)
+    load = inputs.load if inputs.force is None else float(np.linalg.norm(inputs.force))
     return CreepAnswer(creep=r, film=film.name, model=film.spec.name, parameters=inputs.parameters,
-                       chain=True, ids=inputs.ids)
+                       chain=True, ids=inputs.ids,
+                       envelope=block_flags(inputs.values, r.voltage, load, r.theta, film=False))
