@@ -120,7 +120,7 @@ def test_per_block_flags_name_the_block(law, two):
     t, v = voltage_history("step", 40e3, TAU, n=ROWS - 2)  # far past pull-in / breakdown
     r = creep_chain(two, law, t, v)
     names = {f.name for f in r.flags}
-    assert names & {"no_equilibrium", "film_breakdown", "slack"}
+    assert names & {"no_equilibrium", "film_breakdown", "film_slack"}
     for f in r.flags:
         if f.name != "no_equilibrium":
             assert f.reason.startswith("block ")

@@ -102,3 +102,21 @@ def test_a_creeping_block_is_held_against_the_block_envelope(tmp_path, capsys):
     assert "payload_above_calibrated" in names and names.count("payload_above_calibrated") == 1
     assert main([*argv, "--load", "1g", "--json"]) == 0
     assert "payload_above_calibrated" not in [f["name"] for f in json.loads(capsys.readouterr().out)["flags"]]
+
+
+def test_flags_that_are_not_the_envelope_s_bear_no_bound_s_name(setup):
+    # a flag named as an envelope bound is shown in that bound's quantity and unit: the creep's slack
+    # (its value a time) read "film_tension = 0 kPa, must be > 0.06 kPa", and the building-blocks
+    # domain's counts read as a field and a tension
+    from types import SimpleNamespace
+
+    from softbot import validity
+    from softbot.studies.papers.reproduce.building_blocks import _domain_flags
+
+    law, p = setup
+    t, v = voltage_history("step", 40e3, TAU, n=10)  # far past pull-in and breakdown
+    flags = (*creep_block(p, law, t, v).flags, *_domain_flags(SimpleNamespace(n_above_breakdown=3, n_slack=2)))
+    assert {"no_equilibrium", "film_breakdown", "film_slack", "domain_above_breakdown", "domain_slack"} <= {
+        f.name for f in flags}
+    for f in flags:
+        assert validity.bound_named(f.name) is None, f.name

@@ -115,7 +115,9 @@ def history_flags(t: np.ndarray, voltage: np.ndarray, valid: np.ndarray, field: 
                   E_breakdown: np.ndarray) -> tuple[list[Flag], int | None]:
     """The flags of a creep history: ``valid`` (K,), ``field`` and ``slack`` (K, blocks), ``E_breakdown``
     (blocks,). Returns them and the first row with no equilibrium (None: every row has one). A chain's
-    film flags come per block, the block named in the reason (a single block's are not)."""
+    film flags come per block, the block named in the reason (a single block's are not). Their values
+    are times (s) or the worst field, not the envelope's quantities, so no name is an envelope bound's
+    (``film_slack``, not ``slack``: a bound's name is shown in the bound's quantity and unit)."""
     m = field.shape[1]
     flags: list[Flag] = []
     bad = np.flatnonzero(~valid)
@@ -128,7 +130,7 @@ def history_flags(t: np.ndarray, voltage: np.ndarray, valid: np.ndarray, field: 
         who = f"block {j + 1}: " if m > 1 else ""
         if np.any(slack[:, j]):
             k = int(np.flatnonzero(slack[:, j])[0])
-            flags.append(Flag("slack", float(t[k]), float(t[-1]), f"{who}the film's net tension is <= 0 from "
+            flags.append(Flag("film_slack", float(t[k]), float(t[-1]), f"{who}the film's net tension is <= 0 from "
                               f"t = {t[k]:.4g} s: it would wrinkle (model not valid)"))
         if np.any(field[:, j] > E_breakdown[j]):
             flags.append(Flag("film_breakdown", float(np.max(field[:, j])), float(E_breakdown[j]),

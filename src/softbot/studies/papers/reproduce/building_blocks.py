@@ -79,12 +79,13 @@ def run() -> list[Row]:
 
 
 def _domain_flags(dom: DomainCheck) -> tuple[Flag, ...]:
-    """The Table 2 domain's film flags as counts (value: points flagged, limit 0)."""
+    """The Table 2 domain's film flags as counts (value: points flagged, limit 0), named apart from the
+    envelope's ``above_breakdown`` and ``slack``, whose values are a field and a tension."""
     out = []
     n_bd, n_sl = dom.n_above_breakdown, dom.n_slack
     if n_bd:
-        out.append(Flag("above_breakdown", float(n_bd), 0.0, f"the film field exceeds the unstretched film's "
+        out.append(Flag("domain_above_breakdown", float(n_bd), 0.0, f"the film field exceeds the unstretched film's "
                         f"breakdown strength at {n_bd} points of the domain"))
     if n_sl:
-        out.append(Flag("slack", float(n_sl), 0.0, f"the film has no net tension at {n_sl} points of the domain"))
+        out.append(Flag("domain_slack", float(n_sl), 0.0, f"the film has no net tension at {n_sl} points of the domain"))
     return tuple(out)
