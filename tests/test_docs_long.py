@@ -6,7 +6,10 @@
   computed once for the reproduction's own tests, which run in the same xdist group), so what is new here
   is the command's own reading and printing, at no cost of computation.
 - ``checked = "python"`` (a ``python -c CODE`` line): CODE run as written, in-process.
-- ``checked = "dry"`` (walks, sweeps, designs, the demo, a material fit): the command as written,
+- ``checked = "sequence"`` (the elastomers page's fit, predict and creeping block): the block's such
+  commands as written, computed in full, in order in one folder, since a line reads the files the lines
+  before it write.
+- ``checked = "dry"`` (walks, sweeps, designs, the demo): the command as written,
   in-process, through the CLI's entry point, with the one analysis it ends in replaced by a stop: the
   arguments are parsed, the robot file and the data files read, ``--set`` applied, every range, output
   path and input validated, exactly as a person's run does them; the minutes of computation are not
@@ -87,6 +90,18 @@ RUN = _cases("session")
 PYTHON = _cases("python")
 
 
+def _sequences() -> list[Any]:
+    """One case per block that holds ``checked = "sequence"`` commands: (block, its commands in order)."""
+    by_block: dict[str, tuple[Any, list[tuple[str, int]]]] = {}
+    for p in _cases("sequence"):
+        b, cmd, code = p.values
+        by_block.setdefault(b.name, (b, []))[1].append((cmd, code))
+    return [pytest.param(b, cmds, id=name) for name, (b, cmds) in by_block.items()]
+
+
+SEQUENCES = _sequences()
+
+
 def argv_of(command: str) -> list[str]:
     """The command's words after ``softbot``, optional groups given, globs expanded as a shell would."""
     argv = shlex.split(command.replace("[", " ").replace("]", " "), comments=True)
@@ -110,10 +125,10 @@ def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 def test_the_long_commands_are_checked_here() -> None:
     """What not_run.toml says is checked here is collected here, and few commands are left unchecked."""
-    assert len(DRY) >= 15 and len(RUN) == 2 and len(PYTHON) == 1
+    assert len(DRY) >= 15 and len(RUN) == 2 and len(PYTHON) == 1 and len(SEQUENCES) == 1
     unchecked = [(b.name, c) for b in site.BLOCKS if b.lang in site.SHELL for c, _ in site.commands(b.body)
                  if site._not_run(b, c) is not None and _entry(b, c) is None]
-    assert len(unchecked) <= 3, unchecked
+    assert len(unchecked) <= 1, unchecked  # the benchmark (minutes, and it times the machine)
 
 
 @pytest.mark.parametrize("block,command,code", DRY)
@@ -148,6 +163,22 @@ def test_long_command_parses_reads_and_validates(block: Any, command: str, code:
     err = capsys.readouterr().err
     assert code_got is None, f"{block.name}: {command!r} stopped with exit {code_got} before its computation:\n{err}"
     assert got, "the analysis was not asked"
+
+
+@pytest.mark.parametrize("block,commands", SEQUENCES)
+def test_a_block_s_commands_run_in_order_in_one_folder(block: Any, commands: list[tuple[str, int]], workdir: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    from softbot.interfaces.cli.main import main
+
+    for command, code in commands:
+        argv = argv_of(command)
+        got = main(argv)
+        out = capsys.readouterr()
+        assert got == code, f"{block.name}: {command!r} exited {got}, expected {code}\n{out.err}"
+        assert out.out.strip(), f"{block.name}: {command!r} printed no answer"
+        for flag in ("--out", "--plot"):  # every file a line says it writes is there for the lines after it
+            if flag in argv:
+                assert (workdir / argv[argv.index(flag) + 1]).is_file(), f"{block.name}: {command!r} wrote none"
 
 
 def _walk_options(got: dict[str, Any]) -> Any:

@@ -148,3 +148,24 @@ def test_cli_refusals_are_one_line_exit_2(tmp_path, capsys, argv, needle):
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1
     assert not (tmp_path / "p.json").exists()
+
+
+def test_a_fitted_ogden_exponent_of_either_sign_is_read_back(tmp_path):
+    # the fit takes an Ogden exponent of either sign (a free parameter) and wrote eq.alpha1 = -0.27 for the
+    # shipped VHB curves at 0.01 /s; the reader refused its own fit's file ("must be > 0"). 0 stays refused,
+    # and so does a parameter that is not free, out of its range.
+    from softbot.errors import InputError
+
+    def write(name: str, alpha: str, t_relax: str = "60 s") -> Path:
+        p = tmp_path / f"{name}.toml"
+        p.write_text('[F]\nkind = "elastomer"\nlaw = "viscohyperelastic"\nmodel = "ogden1+maxwell"\n'
+                     f'[F.parameters]\n"eq.a1" = "8 kPa"\n"eq.alpha1" = {alpha}\n"b1.mu" = "8 kPa"\n'
+                     f'"b1.t_relax" = "{t_relax}"\n')
+        return p
+
+    law = mf.load_params(write("negative", "-0.27"))
+    assert law.values[law.spec.names.index("eq.alpha1")] == -0.27
+    with pytest.raises(InputError, match="nonzero"):
+        mf.load_params(write("zero", "0"))
+    with pytest.raises(InputError, match="b1.t_relax"):
+        mf.load_params(write("slow", "2", "-1 s"))

@@ -75,6 +75,7 @@ HOW = {
     "session": "the tests run it as written, its rows the test session's one reproduction",
     "python": "the tests run its code as written, in-process",
     "dry": "the tests run it as written up to the computation (parsed, its files read, every input validated)",
+    "sequence": "the tests run it as written and in full, after the block's lines before it, in one folder",
 }
 
 

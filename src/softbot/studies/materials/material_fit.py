@@ -412,7 +412,11 @@ def load_params(path: str | Path, field: str = "PARAMS.toml") -> FittedLaw:
         if prm.name not in given:
             raise InputError(f"{p.name}: {name}.parameters", f"missing {prm.name!r} (model {spec.name})")
         v = parse_quantity(given[prm.name], prm.dimension, f"{p.name}: {name}.parameters.{prm.name}")
-        if v < prm.offset or (v == prm.offset and not prm.free and prm.dimension == TIME):
+        # a free parameter (an Ogden exponent) takes either sign, as the fit does (it writes -0.27 for VHB's
+        # slow tests), but not 0, where the Ogden term 2a/α² (Σ λ^α − 3) has no limit the law evaluates
+        if prm.free and v == 0:
+            raise InputError(f"{p.name}: {name}.parameters.{prm.name}", "must be nonzero (either sign), got 0")
+        if not prm.free and (v < prm.offset or (v == prm.offset and prm.dimension == TIME)):
             raise InputError(f"{p.name}: {name}.parameters.{prm.name}", f"must be > {prm.offset:g}, got {v:g}")
         vals.append(v)
     extra = sorted(set(given) - set(spec.names))
