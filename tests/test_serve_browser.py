@@ -278,6 +278,63 @@ def test_walk_page_runs_a_job_with_progress(page, server, capsys):
     shot(page, "walk")
 
 
+def test_frame_and_walk_pages_cancel_their_walks_through_the_one_job_code(page, server):
+    """The frame page's walking section and the walk page run their walks through softbot.job, the one polling
+    and cancel code of the explorer (the design pages' designJob is built on it): their scripts make no job
+    request of their own; each page says "busy" while its walk runs, Cancel ends it on the server (the job says
+    cancelled, nothing is drawn) and the page is ready for another; a refusal is shown beside its field."""
+    for script in ("frame.js", "walk.js"):  # the pages keep their fields and display, not a job's life
+        text = page.request.get(f"{server}/static/{script}").text()
+        assert "/api/jobs/${" not in text and "DELETE" not in text, script
+    # 551 frequencies, 69 chunks of 8: tens of seconds even with the walk compiled (cancelled after a chunk)
+    long = {"freq": "5:60:0.1Hz", "cycles": "8", "steps": "200"}
+
+    page.goto(f"{server}/frame")
+    assert settled(page) == "ready"
+    for name, value in long.items():
+        page.locator(f"#walk-{name}").fill(value)
+    page.locator("#walk-go").click()
+    page.wait_for_function("document.getElementById('walk-text').textContent.startsWith('frequencies')",
+                           timeout=120e3)
+    assert page.evaluate("document.body.dataset.walk") == "busy"
+    assert page.locator("#walk-go").is_disabled() and page.locator("#walk-stop").is_enabled()
+    page.locator("#walk-stop").click()
+    page.wait_for_function("['done', 'failed', 'cancelled'].includes(document.body.dataset.walk)", timeout=60e3)
+    assert page.evaluate("document.body.dataset.walk") == "cancelled"
+    assert page.locator("#walk-text").inner_text().startswith("cancelled")
+    assert page.locator("#walk-go").is_enabled() and page.locator("#walk-stop").is_disabled()
+    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastWalkJob')}").json()
+    assert job["state"] == "cancelled" and "result" not in job
+    assert page.evaluate("document.getElementById('speed').data.every(t => !t.name.startsWith('walked'))")
+    assert page.evaluate("document.body.dataset.state") == "ready"  # the robot's own answer stays shown
+    shot(page, "frame-walk-cancelled")
+
+    page.goto(f"{server}/walk")
+    page.locator("#robot").select_option("bristle_robot")
+    page.locator("#cycles").fill("x")  # refused by the walk job: the command's line beside --cycles
+    page.locator("#go").click()
+    assert settled(page, state=("done", "failed", "error")) == "failed"
+    assert page.locator(".field-error[data-fields~='--cycles']").is_visible()
+    assert page.locator("input.bad").evaluate_all("els => els.map(e => e.id)") == ["cycles"]
+    for name, value in long.items():
+        page.locator(f"#{name}").fill(value)
+    page.locator("#go").click()
+    page.wait_for_function("document.getElementById('progress-text').textContent.startsWith('frequencies')",
+                           timeout=120e3)
+    assert page.evaluate("document.body.dataset.state") == "busy"
+    assert page.locator(".field-error:visible").count() == 0 and page.locator("input.bad").count() == 0
+    assert page.locator("#go").is_disabled() and page.locator("#map").is_disabled()
+    page.locator("#stop").click()
+    assert settled(page, timeout=60, state=("done", "failed", "cancelled")) == "cancelled"
+    assert page.locator("#progress-text").inner_text().startswith("cancelled")
+    assert page.locator("#go").is_enabled() and page.locator("#map").is_enabled()
+    assert page.locator("#stop").is_disabled()
+    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastJob')}").json()
+    assert job["state"] == "cancelled" and "result" not in job
+    assert page.locator("#answer tbody tr").count() == 0
+    shot(page, "walk-cancelled")
+
+
 def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys):
     """The design page's refusal (found before any search: cheap) is the command's line, beside its field;
     its answers are the command's --json (test_serve)."""

@@ -103,43 +103,21 @@ function drawShape() {
       xaxis: {title: "x (mm)"}, yaxis: {title: "y (mm)", scaleanchor: "x"}, showlegend: false});
 }
 
-// the gait engine's speed curve for a frame robot that walks (its file has a [walk] table): a walk job
-let walkJob = null;
-
-async function walkPoll() {
-  const s = await (await fetch(`/api/jobs/${walkJob}`)).json();
-  document.getElementById("walk-progress").value = s.progress;
-  S.setText("walk-text", `${s.text} (${S.fmt(s.elapsed_s, 3)} s)`);
-  if (s.state === "running") { setTimeout(walkPoll, 300); return; }
-  walkJob = null;
-  document.getElementById("walk-go").disabled = false;
-  document.getElementById("walk-stop").disabled = true;
-  if (s.state === "done") {
-    S.learnUnits(s.result);
-    walked = s.result.answer;
+// the gait engine's speed curve for a frame robot that walks (its file has a [walk] table): a walk job, its
+// progress, cancel and refusals (shown in the walking section first): softbot.js's softbot.job;
+// body.dataset.walk says its state, window.lastWalkFields, lastWalkJob and lastWalk are for the tests
+const walkCurve = S.job({
+  fields: () => ({robot: document.getElementById("robot").value, freq: document.getElementById("walk-freq").value,
+                  cycles: document.getElementById("walk-cycles").value,
+                  steps: document.getElementById("walk-steps").value, set: fields().set}),
+  done: (result) => {
+    walked = result.answer;
     window.lastWalk = walked;
     S.flagBadges(walked.flags || [], "walk-flags");  // the walked curve's own flags, beside it
     if (response) showResponse(response);
-  } else if (s.state === "failed") S.showError(s.error, document.getElementById("walking"));
-  document.body.dataset.walk = s.state;
-}
-
-async function walkCurve() {
-  S.clearErrors();
-  const f = {robot: document.getElementById("robot").value, freq: document.getElementById("walk-freq").value,
-             cycles: document.getElementById("walk-cycles").value, steps: document.getElementById("walk-steps").value,
-             set: fields().set};
-  window.lastWalkFields = f;
-  document.body.dataset.walk = "running";
-  const r = await fetch("/api/jobs/walk", {method: "POST", headers: {"Content-Type": "application/json"},
-                                           body: JSON.stringify(f)});
-  const s = await r.json();
-  if (!r.ok) { S.showError(s, document.getElementById("walking")); document.body.dataset.walk = "failed"; return; }
-  walkJob = s.id;
-  document.getElementById("walk-go").disabled = true;
-  document.getElementById("walk-stop").disabled = false;
-  walkPoll();
-}
+  },
+  go: ["walk-go"], stop: "walk-stop", progress: "walk-progress", text: "walk-text", within: "walking",
+  state: "walk", name: "Walk"});
 
 async function init() {
   const r = await fetch("/api/robots");
@@ -150,8 +128,7 @@ async function init() {
     document.getElementById("walking").hidden = !walks[document.getElementById("robot").value];
     walked = null;
   };
-  document.getElementById("walk-go").onclick = walkCurve;
-  document.getElementById("walk-stop").onclick = () => walkJob && fetch(`/api/jobs/${walkJob}`, {method: "DELETE"});
+  document.getElementById("walk-go").onclick = () => walkCurve("/api/jobs/walk");
   const sel = document.getElementById("robot");
   sel.innerHTML = robots.map((x) => `<option value="${x.name}">${x.title} (${x.name}.toml)</option>`).join("");
   sel.addEventListener("change", () => { showWalking(); update(); });

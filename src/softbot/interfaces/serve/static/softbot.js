@@ -187,45 +187,62 @@ const softbot = (() => {
     }
   }
 
-  // A design page's search as a server job, one code for both pages: #go starts it with fields(), #progress
-  // follows it, #stop cancels it (the server ends the search's process; the poll then shows it cancelled),
-  // show() gets a done job's answer. body.dataset.state: "busy", then the job's end state ("error": refused
-  // before it started); window.lastFields, lastJob and lastAnswer are for the tests.
-  function designJob(path, fields, show) {
-    const go = document.getElementById("go");
-    const stop = document.getElementById("stop");
+  // A job on the server (a gait, a speed curve or map, a design search), one code for every page that runs
+  // one: start(path) posts fields() to path; while the job runs, the go buttons are disabled and the progress
+  // bar and its text follow it; the stop button cancels it (DELETE: the server stops it, the poll then shows it
+  // cancelled); done(result) gets a done job's result ({answer, view}: the page's display), a refusal is shown
+  // beside its field (showError), in the section ``within`` first (an element or its id). Options: go (the
+  // buttons' ids), stop, progress, text (the ids of the bar and its text), within, state (the body's dataset
+  // key: "busy", then the job's end state, done | failed | cancelled, or "error" where it was refused before it
+  // started) and name: window.last{name}Fields, last{name}Job and last{name}Answer are for the tests.
+  function job({fields, done, go = ["go"], stop = "stop", progress = "progress", text = "progress-text",
+                within = null, state = "state", name = ""}) {
+    const byId = (id) => document.getElementById(id);
+    const section = () => (typeof within === "string" ? byId(within) : within);
     let running = null;
+
+    const busy = (on) => {
+      for (const id of go) byId(id).disabled = on;
+      byId(stop).disabled = !on;
+    };
 
     async function poll(id) {
       const s = await (await fetch(`/api/jobs/${id}`)).json();
-      document.getElementById("progress").value = s.progress;
-      setText("progress-text", `${s.text} (${fmt(s.elapsed_s, 3)} s)`);
+      byId(progress).value = s.progress;
+      setText(text, `${s.text} (${fmt(s.elapsed_s, 3)} s)`);
       if (s.state === "running") { setTimeout(() => poll(id), 300); return; }
       running = null;
-      go.disabled = false;
-      stop.disabled = true;
-      if (s.state === "done") { clearErrors(); learnUnits(s.result); show(s.result.answer); window.lastAnswer = s.result.answer; }
-      else if (s.state === "failed") showError(s.error);
-      window.lastJob = id;
-      document.body.dataset.state = s.state;
+      busy(false);
+      if (s.state === "done") {
+        learnUnits(s.result);
+        window[`last${name}Answer`] = s.result.answer;
+        done(s.result);
+      } else if (s.state === "failed") showError(s.error, section());
+      document.body.dataset[state] = s.state;
     }
 
-    go.onclick = async () => {
-      clearErrors();
-      document.body.dataset.state = "busy";
-      window.lastFields = fields();
-      const r = await fetch(path, {method: "POST", headers: {"Content-Type": "application/json"},
-                                   body: JSON.stringify(window.lastFields)});
-      const s = await r.json();
-      if (!r.ok) { showError(s); document.body.dataset.state = "error"; return; }
-      running = s.id;
-      go.disabled = true;
-      stop.disabled = false;
-      poll(s.id);
-    };
-    stop.onclick = async () => {
+    byId(stop).onclick = async () => {
       if (running !== null) await fetch(`/api/jobs/${running}`, {method: "DELETE"});
     };
+
+    return async function start(path) {
+      clearErrors();
+      document.body.dataset[state] = "busy";
+      const f = (window[`last${name}Fields`] = fields());
+      const r = await fetch(path, {method: "POST", headers: {"Content-Type": "application/json"},
+                                   body: JSON.stringify(f)});
+      const s = await r.json();
+      if (!r.ok) { showError(s, section()); document.body.dataset[state] = "error"; return; }
+      running = window[`last${name}Job`] = s.id;
+      busy(true);
+      poll(s.id);
+    };
+  }
+
+  // A design page's search (its #go, #stop, #progress and #progress-text): show() gets a done job's answer.
+  function designJob(path, fields, show) {
+    const start = job({fields, done: (result) => show(result.answer)});
+    document.getElementById("go").onclick = () => start(path);
   }
 
   function debounce(fn, ms) {
@@ -234,5 +251,5 @@ const softbot = (() => {
   }
 
   return {nav, ask, setText, fmt, clearErrors, showError, flagBadges, flagList, flagNumber, learnUnits, reasonText,
-          graspFields, graspNames: GRASP_FIELDS.map((f) => f[0]), designJob, debounce};
+          graspFields, graspNames: GRASP_FIELDS.map((f) => f[0]), job, designJob, debounce};
 })();

@@ -3,7 +3,6 @@
 "use strict";
 
 const S = softbot;
-let job = null;
 
 function fields() {
   return {robot: document.getElementById("robot").value, freq: document.getElementById("freq").value,
@@ -109,49 +108,20 @@ function animateGait(g, name) {
   gaitTimer = setInterval(frame, 60);
 }
 
-async function poll() {
-  if (!job) return;
-  const r = await fetch(`/api/jobs/${job}`);
-  const s = await r.json();
-  document.getElementById("progress").value = s.progress;
-  S.setText("progress-text", `${s.text} (${S.fmt(s.elapsed_s, 3)} s)`);
-  document.body.dataset.job = s.state;
-  if (s.state === "running") { setTimeout(poll, 300); return; }
-  document.getElementById("stop").disabled = true;
-  document.getElementById("go").disabled = false;
-  document.getElementById("map").disabled = false;
-  job = null;
-  if (s.state === "done") {
-    S.clearErrors(); S.learnUnits(s.result); show(s.result.answer);
-    animateGait(s.result.view.gait, s.result.view.name);
-    window.lastView = s.result.view; window.lastAnswer = s.result.answer; }
-  else if (s.state === "failed") S.showError(s.error);
-  document.body.dataset.state = s.state;
-}
-
-async function go(what = "walk") {
-  S.clearErrors();
-  document.body.dataset.state = "busy";
-  window.lastFields = fields();
-  const r = await fetch(`/api/jobs/${what}`, {method: "POST", headers: {"Content-Type": "application/json"},
-                                           body: JSON.stringify(window.lastFields)});
-  const s = await r.json();
-  if (!r.ok) { S.showError(s); document.body.dataset.state = "error"; return; }
-  job = s.id;
-  document.getElementById("stop").disabled = false;
-  document.getElementById("go").disabled = true;
-  document.getElementById("map").disabled = true;
-  poll();
-}
+// a walk (#go) or a speed map (#map) as a job, its progress, cancel and refusals: softbot.js's softbot.job
+const walk = S.job({fields, go: ["go", "map"], done: (result) => {
+  show(result.answer);
+  animateGait(result.view.gait, result.view.name);
+  window.lastView = result.view;
+}});
 
 async function init() {
   const r = await fetch("/api/robots");
   const robots = (await r.json()).robots.filter((x) => x.walks);
   document.getElementById("robot").innerHTML =
     robots.map((x) => `<option value="${x.name}">${x.title} (${x.name}.toml)</option>`).join("");
-  document.getElementById("go").onclick = () => go("walk");
-  document.getElementById("map").onclick = () => go("speed-map");
-  document.getElementById("stop").onclick = () => job && fetch(`/api/jobs/${job}`, {method: "DELETE"});
+  document.getElementById("go").onclick = () => walk("/api/jobs/walk");
+  document.getElementById("map").onclick = () => walk("/api/jobs/speed-map");
   if (!robots.length) S.setText("error", "no walking robot files are served (softbot serve examples/)");
 }
 init();
