@@ -191,9 +191,10 @@ def test_chain_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys)
     shot(page, "chain-bad-field")
 
 
-def test_chain_page_refusal_quoting_no_input_marks_the_whole_group(page, server, capsys, tmp_path):
-    """A block left empty (no ID, no D, L, λ1) is refused on blocks.1, quoting no input's value: every input of
-    the blocks' ID and D, L, λ1 columns is marked: not a guess (the first ID, 63, which is fine), nor φ's."""
+def test_chain_page_empty_block_refusal_marks_the_input_it_names(page, server, capsys, tmp_path):
+    """A block left empty (no ID, no D, L, λ1) is refused on blocks.1.D (missing), quoting no input's value: the
+    second row's D is marked, the input the refusal names: not a guess (the first ID, 63, which is fine), nor
+    another row's, nor φ's."""
     page.goto(f"{server}/chain")
     settled(page)
     page.locator("#blocks tbody tr").nth(1).locator("input.id").fill("")
@@ -203,11 +204,57 @@ def test_chain_page_refusal_quoting_no_input_marks_the_whole_group(page, server,
     capsys.readouterr()
     assert main(["chain", str(chain)]) == 2
     line = capsys.readouterr().err.strip()
+    assert "blocks.1.D: missing" in line
     slot = page.locator(".field-error[data-fields~='--ids']")
     assert slot.is_visible() and slot.inner_text() == line
-    marked = page.locator("input.bad").evaluate_all("els => els.map(e => e.className.replace(' bad', ''))")
-    assert sorted(marked) == sorted(["id", "D", "L", "lambda1"] * 3)  # three rows; no φ, no drive or load
+    marked = page.locator("#blocks tbody tr").evaluate_all(
+        "trs => trs.flatMap((tr, k) => [...tr.querySelectorAll('input.bad')].map(i => [k, i.className]))")
+    assert marked == [[1, "D bad"]] and page.locator("input.bad").count() == 1
     shot(page, "chain-empty-block")
+
+
+def test_chain_page_refusal_naming_a_row_marks_that_row_only(page, server, capsys, tmp_path):
+    """A refusal that names one block of the chain (the robot file's place, counted from 0 as its list is:
+    'blocks.1.L' is the table's second row, #2) marks that row's inputs, no other row's: the column it names
+    where it names one (L missing), else the row's ID and D, L, λ1 (a block that is neither an ID nor D, L, λ1)."""
+    page.goto(f"{server}/chain")
+    settled(page)
+
+    def rows(values: dict[int, dict[str, str]]) -> None:  # every input typed, then one input event
+        page.evaluate("""(values) => {
+          const rows = document.querySelectorAll('#blocks tbody tr');
+          for (const [k, v] of Object.entries(values))
+            for (const [c, x] of Object.entries(v)) rows[k].querySelector('input.' + c).value = x;
+          rows[0].querySelector('input.id').dispatchEvent(new Event('input'));
+        }""", {str(k): v for k, v in values.items()})
+
+    def marked() -> list[list]:
+        return page.locator("#blocks tbody tr").evaluate_all(
+            "trs => trs.flatMap((tr, k) => [...tr.querySelectorAll('input.bad')].map(i => "
+            "[k, i.className.replace(' bad', '')]))")
+
+    def cli_line(blocks: str) -> str:
+        chain = tmp_path / "chain.toml"  # the chain the page sends, as a file: its blocks are not all IDs
+        chain.write_text(f'kind = "chain"\nname = "explorer chain"\nblocks = {blocks}\n')
+        capsys.readouterr()
+        assert main(["chain", str(chain)]) == 2
+        return capsys.readouterr().err.strip()
+
+    rows({1: {"id": "", "D": "0.31mm", "L": "", "lambda1": "1.5"}})
+    assert settled(page, state=("error",)) == "error"
+    line = cli_line('[63, {D = "0.31mm", lambda1 = "1.5"}, 4]')
+    assert "blocks.1.L: missing" in line
+    slot = page.locator(".field-error[data-fields~='--ids']")
+    assert slot.is_visible() and slot.inner_text() == line
+    assert marked() == [[1, "L"]]  # the second row's L: not the first row's, nor the third's
+    shot(page, "chain-row-refused")
+
+    rows({0: {"id": "", "D": "0.31mm", "L": "20mm", "lambda1": "1.5"}, 1: {"id": "x", "D": "", "L": "", "lambda1": ""}})
+    page.wait_for_function("document.getElementById('error').textContent.includes('blocks.1:')", timeout=60e3)
+    assert settled(page, state=("error",)) == "error"
+    # the server's own line (answers.chain_document: the CLI reads a TOML "x" as a wrong integer instead)
+    assert slot.inner_text() == "softbot chain: error: blocks.1: a design ID or {D, L, lambda1}"
+    assert marked() == [[1, "id"], [1, "D"], [1, "L"], [1, "lambda1"]]  # the named row's, quoting none
 
 
 def test_frame_page_shows_the_cli_modes_and_response(page, server, capsys):

@@ -52,6 +52,24 @@ const softbot = (() => {
     return before.matches(any) ? [before] : [...before.querySelectorAll(any)];
   }
 
+  // a refusal that names one row of a table (a slot's data-rows: the rows, in its fieldset) narrows the slot's
+  // inputs to that row's, and to the column it names where it names one of the row's inputs (by class). The
+  // API counts rows from 0, as the robot file's list does: "blocks.1.L" or "blocks.1: L" is the second row's L,
+  // the row the table numbers 2; "blocks.1" is the second row's inputs
+  function rowOf(slot, field, inputs) {
+    if (!slot.dataset.rows) return inputs;
+    for (const f of (slot.dataset.fields || "").split(" ")) {
+      const m = f && field.startsWith(f) && field.slice(f.length).match(/^[.:]\s*(\d+)(?:[.:]\s*(\w+))?/);
+      if (!m) continue;
+      const row = slot.parentElement.querySelectorAll(slot.dataset.rows)[Number(m[1])];
+      if (!row) return inputs;  // a row the table does not have: any of the group may be the wrong one
+      const mine = inputs.filter((i) => row.contains(i));
+      const named = m[2] ? mine.filter((i) => i.classList.contains(m[2])) : [];
+      return named.length ? named : mine;
+    }
+    return inputs;
+  }
+
   // within: the page section that asked (the frame page has a --freq in its robot and its walking section):
   // its slots first, then the page's
   function showError(err, within) {
@@ -66,9 +84,9 @@ const softbot = (() => {
     if (slot) {
       slot.textContent = line;
       slot.hidden = false;
-      // the input the message quotes (a chain's wrong ID, say); quoting none, any of the group may be the
-      // wrong one, so all are marked
-      const inputs = groupOf(slot);
+      // the input the message quotes (a chain's wrong ID, say), in the row it names where it names one;
+      // quoting none, any of them may be the wrong one, so all are marked
+      const inputs = rowOf(slot, field, groupOf(slot));
       const said = ` ${(err.message || line).replace(/['",;:]/g, " ")} `;
       const quoted = inputs.find((i) => i.value.trim() && said.includes(` ${i.value.trim()} `));
       (quoted ? [quoted] : inputs).forEach((i) => i.classList.add("bad"));
