@@ -87,5 +87,6 @@ def _domain_flags(dom: DomainCheck) -> tuple[Flag, ...]:
         out.append(Flag("domain_above_breakdown", float(n_bd), 0.0, f"the film field exceeds the unstretched film's "
                         f"breakdown strength at {n_bd} points of the domain"))
     if n_sl:
-        out.append(Flag("domain_slack", float(n_sl), 0.0, f"the film has no net tension at {n_sl} points of the domain"))
+        out.append(Flag("domain_slack", float(n_sl), 0.0,
+                        f"the film has no net tension at {n_sl} points of the domain"))
     return tuple(out)
