@@ -175,7 +175,8 @@ def test_a_block_s_commands_run_in_order_in_one_folder(block: Any, commands: lis
         got = main(argv)
         out = capsys.readouterr()
         assert got == code, f"{block.name}: {command!r} exited {got}, expected {code}\n{out.err}"
-        assert out.out.strip(), f"{block.name}: {command!r} printed no answer"
+        # every command prints its answer one way: method, converged and flags first (print_result)
+        assert out.out.startswith("method: ") and "\nflags: " in out.out, f"{block.name}: {command!r}\n{out.out}"
         for flag in ("--out", "--plot"):  # every file a line says it writes is there for the lines after it
             if flag in argv:
                 assert (workdir / argv[argv.index(flag) + 1]).is_file(), f"{block.name}: {command!r} wrote none"

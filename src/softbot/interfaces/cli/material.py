@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from softbot.errors import InputError
-from softbot.interfaces.cli.common import check_png_path, print_flags, print_json, print_table
+from softbot.interfaces.cli.common import check_png_path, print_result
 
 DEFAULT_MODEL = "ogden1+2maxwell"
 
@@ -76,18 +76,12 @@ def run_fit(args: argparse.Namespace) -> int:
         atomic_write_text(args.out, mf.params_toml(best, args.name, curves))
     if args.plot:
         _plot(args.plot, curves, [c["stress_model"] for c in best.curves], f"fit: {best.model}")
+    search = [{"model": r.model, "bic": r.bic, "aic": r.aic, "mean_r2": r.mean_r2, "n_parameters": r.k,
+               "converged": r.converged} for r in ranked] if len(ranked) > 1 else None
     if args.json:
-        out = best.to_json()
-        if len(ranked) > 1:
-            out["search"] = [{"model": r.model, "bic": r.bic, "aic": r.aic, "mean_r2": r.mean_r2,
-                              "n_parameters": r.k, "converged": r.converged} for r in ranked]
-        out["out"] = args.out
-        print_json(out)
+        print_result(best, as_json=True, **({"search": search} if search else {}), out=args.out)
         return 0
-    if len(ranked) > 1:
-        print_table(["model", "k", "mean R2", "AIC", "BIC"],
-                    [[r.model, r.k, r.mean_r2, r.aic, r.bic] for r in ranked], title="model search (best BIC first)")
-    _print_fit(best)
+    _print_fit(best, ranked if search else [])
     if args.out:
         print(f"wrote {args.out}")
     return 0
@@ -97,25 +91,29 @@ def _display(value: float, unit: str) -> tuple[float, str]:
     return (value / 1e3, "kPa") if unit == "Pa" else (value, unit or "1")
 
 
-def _print_fit(r: Any) -> None:
+def _print_fit(r: Any, ranked: list[Any]) -> None:
+    """The fit as every command prints its answer (method, converged, flags; the parameters' table), the
+    curves' table and the model search's (``ranked``, best BIC first; none for one model) under it."""
     rows = []
     for n, u, v, s in zip(r.names, r.units, r.values, r.stderr, strict=True):
         dv, du = _display(v, u)
         ds, _ = _display(s, u)
         rows.append([n, dv, ds, du])
-    print_table(["parameter", "value", "std. error", "unit"], rows, title=f"{r.model} ({r.n} points)")
-    print_table(["file", "R2", "nRMSE"], [[c["file"], c["r2"], c["nrmse"]] for c in r.curves], title="per curve")
+    more = [(["file", "R2", "nRMSE"], [[c["file"], c["r2"], c["nrmse"]] for c in r.curves])]
+    if ranked:
+        more.append((["model (search, best BIC first)", "k", "mean R2", "AIC", "BIC"],
+                     [[x.model, x.k, x.mean_r2, x.aic, x.bic] for x in ranked]))
     ident = r.identifiability
     cond = ident["condition"]
-    print(f"identifiability: rank {ident['rank']} of {ident['n_parameters']}, condition "
-          f"{'-' if cond is None else f'{cond:.3g}'}")
-    for p in ident["correlated_pairs"]:
-        print(f"  correlated: {p['a']} ~ {p['b']} (rho = {p['rho']:.3f})")
-    print(f"AIC {r.aic:.1f}, BIC {r.bic:.1f}; mean R2 {r.mean_r2:.4f}; {r.nfev} evaluations in {r.seconds:.1f} s "
-          f"(compile included)")
-    print("standard errors assume independent residuals; digitised curves are correlated row to row, so read "
-          "them as lower bounds")
-    print_flags(r.flags)
+    notes = [f"identifiability: rank {ident['rank']} of {ident['n_parameters']}, condition "
+             f"{'-' if cond is None else f'{cond:.3g}'}"]
+    notes += [f"  correlated: {p['a']} ~ {p['b']} (rho = {p['rho']:.3f})" for p in ident["correlated_pairs"]]
+    notes += [f"AIC {r.aic:.1f}, BIC {r.bic:.1f}; mean R2 {r.mean_r2:.4f}; {r.nfev} evaluations in {r.seconds:.1f} s "
+              "(compile included)",
+              "standard errors assume independent residuals; digitised curves are correlated row to row, so read "
+              "them as lower bounds"]
+    print_result(r, as_json=False, headers=["parameter", "value", "std. error", "unit"], rows=rows,
+                 title=f"{r.model} ({r.n} points)", more=tuple(more), notes=tuple(notes))
 
 
 def run_predict(args: argparse.Namespace) -> int:
@@ -131,14 +129,12 @@ def run_predict(args: argparse.Namespace) -> int:
         _plot(args.plot, curves, [np.asarray(c["stress_predicted"]) * cv.stress_factor
                                   for c, cv in zip(pr.curves, curves, strict=True)], f"prediction: {law.spec.name}")
     if args.json:
-        out = pr.to_json()
-        out["curves"] = [{"file": c["file"], "r2": c["r2"], "nrmse": c["nrmse"], "stress_unit": c["stress_unit"],
-                          "stress_predicted": c["stress_predicted"]} for c in out["curves"]]
-        print_json(out)
+        curves_json = [{"file": c["file"], "r2": c["r2"], "nrmse": c["nrmse"], "stress_unit": c["stress_unit"],
+                        "stress_predicted": c["stress_predicted"]} for c in pr.to_json()["curves"]]
+        print_result(pr, as_json=True, curves=curves_json)
         return 0
-    print_table(["file", "R2", "nRMSE"], [[c["file"], c["r2"], c["nrmse"]] for c in pr.curves],
-                title=f"{law.name}: {law.spec.name}")
-    print_flags(pr.flags)
+    print_result(pr, as_json=False, headers=["file", "R2", "nRMSE"],
+                 rows=[[c["file"], c["r2"], c["nrmse"]] for c in pr.curves], title=f"{law.name}: {law.spec.name}")
     return 0
 
 
