@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -42,11 +43,31 @@ def _cmd(out: Path, hold_after: int = 10**6, *extra: str, chunk: int = CHUNK) ->
             "--json", *extra]
 
 
-def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path) -> None:
+def _args(out: Path, *extra: str, chunk: int = CHUNK) -> list[str]:
+    return _cmd(out, 10**6, *extra, chunk=chunk)[4:]  # the CLI's arguments, for main() in this process
+
+
+def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """Only the run that is killed is a process of its own (a SIGKILL has to hit a real process), held
+    after STOP chunks by WRAP; the uninterrupted run, the two refusals and the resumed run are ``main``
+    in this process (the code a ``softbot table`` process runs, without a Python and JAX start-up
+    each, issue 17), the chunk solver counted as WRAP counts it."""
+    import softbot.studies.engines.table as tb
+    from softbot.interfaces.cli.main import main
+
+    real, solved = tb.lookup_table, [0]
+
+    def counted(v: Any, w: Any, o: Any = None, ids: Any = None) -> Any:
+        solved[0] += len(ids)
+        return real(v, w, o, ids)
+
+    monkeypatch.setattr(tb, "lookup_table", counted)
+
     ref = tmp_path / "ref.csv"
-    done = subprocess.run(_cmd(ref), capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    assert f"solved: {N} designs" in done.stderr
+    assert main(_args(ref)) == 0
+    capsys.readouterr()
+    assert solved[0] == N
     assert not (tmp_path / "ref.csv.parts").exists(), "a finished table leaves no store behind"
 
     out, parts = tmp_path / "out.csv", tmp_path / "out.csv.parts"
@@ -58,15 +79,16 @@ def test_a_killed_table_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
     kept = sum(int(p.stem.split("-")[2]) for p in parts.glob("chunk-*.nc"))
     assert kept == STOP * CHUNK and not list(parts.glob("*.part"))
 
-    again = subprocess.run(_cmd(out), capture_output=True, text=True, timeout=600)
-    assert again.returncode == 2 and "--resume" in again.stderr, "a kept run is never overwritten silently"
-    other = subprocess.run(_cmd(out, 10**6, "--resume", chunk=6), capture_output=True, text=True, timeout=600)
-    assert other.returncode == 2 and "different" in other.stderr, "another table is not resumed into this one"
+    assert main(_args(out)) == 2
+    assert "--resume" in capsys.readouterr().err, "a kept run is never overwritten silently"
+    assert main(_args(out, "--resume", chunk=6)) == 2
+    assert "different" in capsys.readouterr().err, "another table is not resumed into this one"
 
-    done = subprocess.run(_cmd(out, 10**6, "--resume"), capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    assert f"resuming: {kept} of {N} designs kept, {N - kept} to compute" in done.stderr
-    assert f"solved: {N - kept} designs" in done.stderr, "a kept design was solved again"
+    solved[0] = 0
+    assert main(_args(out, "--resume")) == 0
+    err = capsys.readouterr().err
+    assert f"resuming: {kept} of {N} designs kept, {N - kept} to compute" in err
+    assert solved[0] == N - kept, "a kept design was solved again"
     assert out.read_text() == ref.read_text()
     assert not parts.exists()
     print(f"\ntable resume: killed after {kept} of {N} designs, resumed solving {N - kept}; the CSV equals the "
