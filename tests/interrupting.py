@@ -45,3 +45,20 @@ def kill_one_busy_worker(client: Any) -> tuple[Callable[[int, int], None], list[
             busy.append(bool(processing.get(victim)))
 
     return kill_one_once, killed, busy
+
+
+def counted_keeps(monkeypatch: pytest.MonkeyPatch) -> list[list[int]]:
+    """From now on in this process, the positions of the records of every ``SweepStore.keep`` (one list a
+    kept chunk): the in-process count of what a run computed and kept, as the HOLD wrapper of
+    tests/test_calibrate_resume counts a subprocess's keeps, for runs done by ``main`` in the test."""
+    from softbot.interfaces.sweep_store import SweepStore
+
+    kept: list[list[int]] = []
+    real = SweepStore.keep
+
+    def counted(self: SweepStore, records: dict[int, tuple[dict[str, Any] | None, str]]) -> None:
+        real(self, records)
+        kept.append(list(records))
+
+    monkeypatch.setattr(SweepStore, "keep", counted)
+    return kept

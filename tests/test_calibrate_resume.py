@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from interrupting import counted_keeps
+
 DATA = Path(__file__).resolve().parents[1] / "examples" / "synthetic_block_measurements.csv"
 ITERS, STOP = 8, 3  # the killed run is held once the state after iteration 3 is kept
 # the CLI run with the store's writes counted (printed at exit) and, after a given number of them,
@@ -66,11 +68,19 @@ def assert_ctrl_c_line(cmd: list[str], kept: str, parts: Path) -> None:
     assert f"interrupted: {kept} kept in {parts}; run the same command with --resume to continue" in err
 
 
-def test_a_killed_swarm_resumes_to_the_uninterrupted_result(tmp_path: Path) -> None:
+def test_a_killed_swarm_resumes_to_the_uninterrupted_result(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """Only the run that is killed is a process of its own (a SIGKILL has to hit a real process), held
+    by HOLD once STOP iterations are kept; the uninterrupted run, the refusal and the resumed run are
+    ``main`` in this process (the code a ``softbot calibrate`` process runs, without a Python and JAX
+    start-up each, issue 17), the store's writes counted as HOLD counts them (counted_keeps)."""
+    from softbot.interfaces.cli.main import main
+
+    kept = counted_keeps(monkeypatch)
     ref = tmp_path / "ref.json"
-    done = subprocess.run(_cmd(ref), capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    assert f"kept: {ITERS + 1} states" in done.stderr  # the placed swarm and every iteration
+    assert main(_cmd(ref)[4:]) == 0
+    capsys.readouterr()
+    assert len(kept) == ITERS + 1  # the placed swarm and every iteration
     assert not (tmp_path / "ref.json.parts").exists(), "a finished run leaves no store behind"
 
     out, parts = tmp_path / "out.json", tmp_path / "out.json.parts"
@@ -79,13 +89,14 @@ def test_a_killed_swarm_resumes_to_the_uninterrupted_result(tmp_path: Path) -> N
     assert not out.exists(), "a killed run wrote its output"
     assert len(list(parts.glob("chunk-*.nc"))) == 1 and not list(parts.glob("*.part"))
 
-    again = subprocess.run(_cmd(out), capture_output=True, text=True, timeout=600)
-    assert again.returncode == 2 and "--resume" in again.stderr, "a kept run is never overwritten silently"
+    assert main(_cmd(out)[4:]) == 2
+    assert "--resume" in capsys.readouterr().err, "a kept run is never overwritten silently"
 
-    done = subprocess.run(_cmd(out, 10**6, "--resume"), capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    assert f"resuming: {STOP} of {ITERS} iterations kept, {ITERS - STOP} to compute" in done.stderr
-    assert f"kept: {ITERS - STOP} states" in done.stderr, "a kept iteration was computed again"
+    kept.clear()
+    assert main(_cmd(out, 10**6, "--resume")[4:]) == 0
+    err = capsys.readouterr().err
+    assert f"resuming: {STOP} of {ITERS} iterations kept, {ITERS - STOP} to compute" in err
+    assert len(kept) == ITERS - STOP, "a kept iteration was computed again"
     assert out.read_text() == ref.read_text()  # bitwise: the same swarm, the same draws
     fitted = json.loads(out.read_text())["fitted"]
     assert fitted == json.loads(ref.read_text())["fitted"]

@@ -6,11 +6,10 @@ from __future__ import annotations
 import signal
 import sys
 from pathlib import Path
-from typing import Any
 
 import pytest
 
-from softbot.interfaces.sweep_store import SweepStore
+from interrupting import counted_keeps
 from test_calibrate_resume import HOLD, held
 
 # The resume logic is the sweep engine's and the store's (studies/engines/sweep.run_sweep, interfaces/
@@ -55,18 +54,11 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path: Path, caps
     assert main(_args(out)) == 2
     assert "--resume" in capsys.readouterr().err, "a kept run is never overwritten silently"
 
-    computed: list[int] = []
-    real = SweepStore.keep
-
-    def counted(self: SweepStore, records: dict[int, tuple[dict[str, Any] | None, str]]) -> None:
-        computed.extend(records)
-        real(self, records)
-
-    monkeypatch.setattr(SweepStore, "keep", counted)
+    computed = counted_keeps(monkeypatch)
     assert main(_args(out, "--resume")) == 0
     done = capsys.readouterr()
     assert f"resuming: {kept} of {N} points kept, {N - kept} to compute" in done.err
-    assert len(computed) == N - kept, "a kept point was computed again"
+    assert sum(map(len, computed)) == N - kept, "a kept point was computed again"
     assert out.read_text() == ref.read_text()
     assert done.out == first
     assert not parts.exists()
