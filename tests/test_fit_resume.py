@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import re
 import signal
-import subprocess
 import sys
 from pathlib import Path
 
@@ -31,11 +30,17 @@ def _counts(stderr: str) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
-def test_a_killed_fit_replays_to_the_uninterrupted_result(tmp_path: Path) -> None:
+def test_a_killed_fit_replays_to_the_uninterrupted_result(tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """Only the run that is killed is a process of its own (a SIGKILL has to hit a real process), held
+    by HOLD once STOP evaluations are kept; the uninterrupted run, the refusal and the resumed run are
+    ``main`` in this process (the code a ``softbot fit`` process runs, without a Python and JAX start-up
+    each, issue 17); the fit itself says how many evaluations it replayed and computed."""
+    from softbot.interfaces.cli.main import main
+
     ref = tmp_path / "ref.json"
-    done = subprocess.run(_cmd(ref), capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    replayed, total = _counts(done.stderr)
+    assert main(_cmd(ref)[4:]) == 0
+    replayed, total = _counts(capsys.readouterr().err)
     assert replayed == 0 and total > STOP
     assert not (tmp_path / "ref.json.parts").exists(), "a finished fit leaves no store behind"
 
@@ -45,13 +50,13 @@ def test_a_killed_fit_replays_to_the_uninterrupted_result(tmp_path: Path) -> Non
     assert not out.exists(), "a killed fit wrote its output"
     assert len(list(parts.glob("chunk-*.nc"))) == STOP and not list(parts.glob("*.part"))
 
-    again = subprocess.run(_cmd(out), capture_output=True, text=True, timeout=600)
-    assert again.returncode == 2 and "--resume" in again.stderr, "a kept run is never overwritten silently"
+    assert main(_cmd(out)[4:]) == 2
+    assert "--resume" in capsys.readouterr().err, "a kept run is never overwritten silently"
 
-    done = subprocess.run(_cmd(out, 10**6, "--resume"), capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    assert f"resuming: {STOP} evaluations kept" in done.stderr
-    assert _counts(done.stderr) == (STOP, total - STOP), "a kept evaluation was computed again"
+    assert main(_cmd(out, 10**6, "--resume")[4:]) == 0
+    err = capsys.readouterr().err
+    assert f"resuming: {STOP} evaluations kept" in err
+    assert _counts(err) == (STOP, total - STOP), "a kept evaluation was computed again"
     assert out.read_text() == ref.read_text()
     assert not parts.exists()
     print(f"\nfit resume: killed after {STOP} of {total} model evaluations; resumed, {STOP} replayed from the "
