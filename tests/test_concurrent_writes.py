@@ -48,10 +48,14 @@ def test_two_table_runs_to_one_csv(tmp_path: Path) -> None:
     for p in procs:
         assert p.wait(timeout=600) == 0, p.stderr.read() if p.stderr else ""
     both = out.read_text()
+    # each input's whole result, by main() in this process: the code those processes ran, without two more
+    # Python and JAX start-ups (issue 17); only the runs that race for one file need processes of their own
+    from softbot.interfaces.cli.main import main
+
     alone = {}
     for v in volts:
         single = tmp_path / f"alone-{v.replace(',', '_')}.csv"
-        subprocess.run(cmd(single, v), check=True, capture_output=True)
+        assert main(cmd(single, v)[3:]) == 0
         alone[v] = single.read_text()
     assert alone["0,1kV"] != alone["0,2kV"]
     assert both in alone.values(), "the file is neither run's whole result"
