@@ -44,9 +44,45 @@ def _same(a: Table, b: Table) -> None:
             assert x == y, f.name
 
 
+def worker_cache_env() -> dict[str, str]:
+    """This process's persistent compile cache (``softbot.configure``'s) in the environment, for the worker
+    processes: a worker does not call ``configure`` (it inherits JAX_ENABLE_X64 only), so without it each
+    fresh worker compiles the table's solver anew, several seconds each time in every test (issue 17).
+    The workers still compute every chunk themselves, in processes of their own; the cache only spares
+    the compile of what another process compiled (its key holds the program and the XLA flags, so a
+    worker under other settings compiles anew and is compared bit for bit as before)."""
+    import jax
+
+    where = jax.config.jax_compilation_cache_dir
+    if not where:
+        return {}
+    return {"JAX_COMPILATION_CACHE_DIR": str(where),
+            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": str(jax.config.jax_persistent_cache_min_compile_time_secs),
+            "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": str(jax.config.jax_persistent_cache_min_entry_size_bytes)}
+
+
+# run on every worker (``client.run(exec, SLOW, {})``): each chunk of the table held SLOW_S seconds there;
+# UNSLOW undoes it
+SLOW_S = 0.25
+SLOW = f"""
+import time
+import softbot.studies.engines.table as tb
+real = tb.lookup_table
+def slowed(*args, **kwargs):
+    time.sleep({SLOW_S})
+    return real(*args, **kwargs)
+slowed.real = real
+tb.lookup_table = slowed
+"""
+UNSLOW = """
+import softbot.studies.engines.table as tb
+tb.lookup_table = getattr(tb.lookup_table, "real", tb.lookup_table)
+"""
+
+
 @pytest.fixture(scope="module")
 def executor():  # type: ignore[no-untyped-def]
-    with cluster(2, None) as ex:
+    with cluster(2, None, env=worker_cache_env()) as ex:
         yield ex
 
 
@@ -64,13 +100,19 @@ def test_two_workers_equal_the_in_process_table(executor: DaskExecutor, ref12: T
 
 
 def test_a_killed_worker_loses_no_design(executor: DaskExecutor, tmp_path: Path) -> None:
-    # chunks of 6: a shape the workers have not compiled yet, so chunks are still running at the kill
+    # chunks of 6, each held SLOW_S on the workers, so chunks are still running at the kill: a compiled chunk
+    # takes milliseconds, and the compile alone (a shape the workers had not compiled) did not always hold
+    # the other worker long enough (it failed here on a loaded machine, and a warm compile cache removes it)
     ref = chunked_table(VOLTS, LOADS, chunk=6)
     writers.write_table_csv(ref, tmp_path / "ref.csv")
     kill_one_once, killed, busy = kill_one_busy_worker(executor.client)
 
     store = SweepStore.open(tmp_path / "out.csv", {"test": "killed worker"}, resume=False)
-    got = chunked_table(VOLTS, LOADS, chunk=6, executor=executor, store=store, progress=kill_one_once)
+    executor.client.run(exec, SLOW, {})
+    try:
+        got = chunked_table(VOLTS, LOADS, chunk=6, executor=executor, store=store, progress=kill_one_once)
+    finally:
+        executor.client.run(exec, UNSLOW, {})  # the worker started after the kill was never slowed
     assert killed and busy == [True], "the killed worker held a chunk"
     _same(ref, got)
     assert store.gather(N).points.size == N  # raises if a design is missing or kept twice
@@ -154,8 +196,10 @@ def test_cli_table_with_two_workers_writes_the_in_process_file(tmp_path: Path,
     from softbot.interfaces.cli.main import main
 
     a, b, answers = tmp_path / "a.csv", tmp_path / "b.csv", tmp_path / "answers.json"
+    # the compile cache in the environment, so the workers of its cluster find what its first run compiled
+    # (worker_cache_env says why that still tests the workers' own results)
     r = subprocess.run([sys.executable, "-c", CLI_TWICE, *GRID, str(b), str(answers)], capture_output=True,
-                       text=True, env={**os.environ, "PYTHONPATH": SRC}, timeout=300)
+                       text=True, env={**os.environ, "PYTHONPATH": SRC, **worker_cache_env()}, timeout=300)
     assert r.returncode == 0, r.stderr
     assert main(["table", *GRID, "--out", str(a)]) == 0
     capsys.readouterr()
