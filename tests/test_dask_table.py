@@ -53,12 +53,11 @@ def worker_cache_env() -> dict[str, str]:
     worker under other settings compiles anew and is compared bit for bit as before)."""
     import jax
 
-    where = jax.config.jax_compilation_cache_dir
-    if not where:
+    names = ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
+             "jax_persistent_cache_min_entry_size_bytes")
+    if not getattr(jax.config, names[0]):
         return {}
-    return {"JAX_COMPILATION_CACHE_DIR": str(where),
-            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": str(jax.config.jax_persistent_cache_min_compile_time_secs),
-            "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": str(jax.config.jax_persistent_cache_min_entry_size_bytes)}
+    return {name.upper(): str(getattr(jax.config, name)) for name in names}  # JAX reads each from its upper-case name
 
 
 # run on every worker (``client.run(exec, SLOW, {})``): each chunk of the table held SLOW_S seconds there;
