@@ -265,24 +265,39 @@ def operators(system: WalkingSystem, solver: MoreauJean, steps: Array | None = N
 def _impulses(system: WalkingSystem, ops: StepOperators, iterations: int, u_free: Array, P: Array,
               active: Array, target: Array | None, solve_normal: Array, stuck: Array) -> tuple[Array, Array]:
     """The step's contact impulses P = [normal..., tangential...] by projected Gauss–Seidel, each
-    contact with its exact local law; returns (P, which feet stick)."""
+    contact with its exact local law; returns (P, which feet stick).
+
+    Symmetric Gauss–Seidel: the sweep order alternates, so no foot is favoured by its index. A forward and
+    a backward sweep make one trip of a ``fori_loop`` (an odd last sweep is forward): the same operations
+    in the same order as the sweeps written out (the gaits are bit for bit those of the sweeps unrolled),
+    but traced and compiled once, not ``iterations`` times: the bristle robot's program lowers in 1.1 s
+    instead of 2.7 s and compiles in 4.4 s instead of 6.2 s, and runs as fast on one core. The gap
+    projection's four sweeps stay unrolled: as a loop, the same program took 2.5x the CPU time on two
+    cores (its wall time on one core unchanged), which two test workers or two batches side by side pay."""
     nc, G = system.n_contacts, ops.G
-    sticks = stuck
-    for sweep in range(iterations):
-        # symmetric Gauss-Seidel: the sweep order alternates, so no foot is favoured by its index
-        for i in (range(nc) if sweep % 2 == 0 else range(nc - 1, -1, -1)):
-            if target is not None:  # the normal impulse is solved here (impact law)
-                r = u_free[i] + G[i] @ P
-                pn_i = jnp.maximum(0.0, P[i] - (r - target[i]) / G[i, i])
-                pn_i = jnp.where(solve_normal[i], jnp.where(active[i], pn_i, 0.0), P[i])
-                P = P.at[i].set(pn_i)
-            j = nc + i
-            vt_i = u_free[j] + G[j] @ P - G[j, j] * P[j]  # slip velocity without its own friction
-            fr_i = jax.tree_util.tree_map(lambda x, i=i: x[i], system.friction)
-            p_t, _, st = friction_impulse(fr_i, vt_i, 1.0 / G[j, j], P[i], stuck[i])
-            P = P.at[j].set(p_t)
-            sticks = sticks.at[i].set(st)
-    return P, sticks
+
+    def update(i: int, P: Array, sticks: Array) -> tuple[Array, Array]:
+        if target is not None:  # the normal impulse is solved here (impact law)
+            r = u_free[i] + G[i] @ P
+            pn_i = jnp.maximum(0.0, P[i] - (r - target[i]) / G[i, i])
+            pn_i = jnp.where(solve_normal[i], jnp.where(active[i], pn_i, 0.0), P[i])
+            P = P.at[i].set(pn_i)
+        j = nc + i
+        vt_i = u_free[j] + G[j] @ P - G[j, j] * P[j]  # slip velocity without its own friction
+        fr_i = jax.tree_util.tree_map(lambda x: x[i], system.friction)
+        p_t, _, st = friction_impulse(fr_i, vt_i, 1.0 / G[j, j], P[i], stuck[i])
+        return P.at[j].set(p_t), sticks.at[i].set(st)
+
+    def sweep(order: range, c: tuple[Array, Array]) -> tuple[Array, Array]:
+        for i in order:
+            c = update(i, *c)
+        return c
+
+    def both_ways(_: Any, c: tuple[Array, Array]) -> tuple[Array, Array]:
+        return sweep(range(nc - 1, -1, -1), sweep(range(nc), c))
+
+    c = jax.lax.fori_loop(0, iterations // 2, both_ways, (P, stuck))
+    return sweep(range(nc), c) if iterations % 2 else c
 
 
 def step_fn(system: WalkingSystem, state: WalkingState, solver: MoreauJean,
