@@ -86,7 +86,9 @@ def _no_x64_env(tmp_path: Any) -> dict[str, str]:
     import os
 
     env = {**os.environ, "SOFTBOT_JAX_CACHE": str(tmp_path / "jaxcache")}
-    env.pop("JAX_ENABLE_X64", None)  # this test process's configure() set it for its children
+    for name in ("JAX_ENABLE_X64", "JAX_COMPILATION_CACHE_DIR", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS",
+                 "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"):
+        env.pop(name, None)  # this test process's configure() set them for its children
     return env
 
 
@@ -111,10 +113,15 @@ def test_configure_sets_float64_and_the_cache_whichever_is_imported_first(order,
     out = _fresh(
         f"{pre}{post}import jax, jax.numpy as jnp, os\n"
         "out = {'dtype': str(jnp.zeros(2).dtype), 'x64': bool(jax.config.jax_enable_x64),"
-        " 'cache': jax.config.jax_compilation_cache_dir, 'env': os.environ.get('JAX_ENABLE_X64')}",
+        " 'cache': jax.config.jax_compilation_cache_dir, 'env': os.environ.get('JAX_ENABLE_X64'),"
+        " 'child': __import__('subprocess').run([__import__('sys').executable, '-c', 'import jax; "
+        "print(jax.config.jax_compilation_cache_dir, jax.config.jax_enable_x64)'], capture_output=True,"
+        " text=True).stdout.split()}",
         env=_no_x64_env(tmp_path),
     )
-    assert out == {"dtype": "float64", "x64": True, "cache": str(tmp_path / "jaxcache"), "env": "1"}
+    # a process it starts (a Dask worker, which calls no configure()) has float64 and the same cache
+    cache = str(tmp_path / "jaxcache")
+    assert out == {"dtype": "float64", "x64": True, "cache": cache, "env": "1", "child": [cache, "True"]}
 
 
 @pytest.mark.parametrize("given,want", [

@@ -58,13 +58,21 @@ def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | N
     """Set JAX for softbot, for the whole process: float64 (``x64``) and the persistent compilation
     cache (``compile_cache``: None = ``SOFTBOT_JAX_CACHE`` or ``~/.cache/softbot/jax``, False = none,
     or a directory), and XLA's Eigen pool single-threaded (``single_threaded_eigen``). Does not import JAX;
-    applied when JAX is imported if it is not yet."""
+    applied when JAX is imported if it is not yet. Float64 and the cache are also put in the environment,
+    for the processes this one starts (Dask workers: they share the cache, not only this process)."""
     settings: dict[str, Any] = {"jax_enable_x64": bool(x64)}
     where = cache_dir(compile_cache)
     if where is not None:
         settings.update(jax_compilation_cache_dir=where, jax_persistent_cache_min_compile_time_secs=0.05,
                         jax_persistent_cache_min_entry_size_bytes=0)
     os.environ["JAX_ENABLE_X64"] = "1" if x64 else "0"  # inherited by the processes this one starts
+    # and the cache too (JAX reads each setting from its upper-case name): a Dask worker (``--workers``)
+    # does not call configure(), so each fresh worker compiled anew what this process had compiled
+    for name in _CACHE_SETTINGS:
+        if where is None:
+            os.environ.pop(name.upper(), None)
+        else:
+            os.environ[name.upper()] = str(settings[name])
     single_threaded_eigen()
     jax = sys.modules.get("jax")
     if jax is not None and hasattr(jax, "config"):
@@ -73,6 +81,9 @@ def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | N
         sys.meta_path[:] = [f for f in sys.meta_path if not isinstance(f, _ApplyOnImport)]
         sys.meta_path.insert(0, _ApplyOnImport(settings))
 
+
+_CACHE_SETTINGS = ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
+                   "jax_persistent_cache_min_entry_size_bytes")
 
 EIGEN_FLAG = "--xla_cpu_multi_thread_eigen"
 
