@@ -120,3 +120,13 @@ def test_flags_that_are_not_the_envelope_s_bear_no_bound_s_name(setup):
         f.name for f in flags}
     for f in flags:
         assert validity.bound_named(f.name) is None, f.name
+
+
+@pytest.mark.parametrize("command", ["block", "chain"])
+def test_a_history_flag_without_a_film_is_refused_not_ignored(capsys, command):
+    from softbot.interfaces.cli.main import main
+
+    given = ["--D", "0.31mm", "--L", "10mm", "--lambda1", "1.5"] if command == "block" else ["--ids", "21,21"]
+    assert main([command, *given, "--voltage-step", "2kV", "--duration", "60s"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--voltage-step" in err and "--film" in err and len(err.splitlines()) == 1

@@ -26,8 +26,17 @@ def add_creep_options(p: argparse.ArgumentParser) -> None:
 
 def history_texts(args: argparse.Namespace) -> dict[str, Any] | None:
     """The voltage history's flags as typed, for the block's or chain's reader to read with the rest
-    (``robotfile.chain.read_voltage_history``'s arguments); None without ``--film``."""
+    (``robotfile.chain.read_voltage_history``'s arguments); None without ``--film``, where a history's
+    flag is refused (it would be ignored: the block answers its ``--voltage`` ramp)."""
     if not args.film:
+        given = [f for f in ("voltage_step", "voltage_ramp", "voltage_square", "duration", "period")
+                 if getattr(args, f) is not None]
+        if given:
+            from softbot.errors import InputError
+
+            flag = "--" + given[0].replace("_", "-")
+            raise InputError(flag, "a voltage history needs the film's creeping law: --film PARAMS.toml "
+                                   "(softbot material fit writes one); without it the block answers --voltage")
         return None
     return {"texts": {k: getattr(args, f"voltage_{k}") for k in ("step", "ramp", "square")},
             "duration": args.duration, "period": args.period, "steps": args.steps}
