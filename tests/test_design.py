@@ -234,18 +234,25 @@ def test_a_large_batch_solved_from_several_threads_equals_one_thread(monkeypatch
     assert eq.cpu_threads(n, 64) == ((os.cpu_count() or 1) if on_cpu else 1)  # one thread per core, on a CPU
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 3)
     programs: list[str] = []
-
-    def seen(call, arrays, *a, **k):  # the program the threads run (here at the whole batch's size)
-        programs.append(jax.jit(call).lower(*arrays).compile().as_text())
-        return eq.threaded(call, arrays, *a, **k)
-
     import softbot.analyses.chain_batch as cb
 
-    monkeypatch.setattr(cb, "threaded", seen)
+    real = cb._solve
+
+    # the program each thread runs, read from the very call it makes (its part's arguments): lowering a jitted
+    # function with arguments it was just called with compiles nothing anew, where the program was compiled
+    # before at the whole batch's size, one more compilation of the batched solve (~5 s, issue 17). The text
+    # checked is that of the programs that do run side by side, so the check is the same, or closer
+    def seen(*a):
+        out = real(*a)
+        programs.append(real.lower(*a).compile().as_text())
+        return out
+
+    monkeypatch.setattr(cb, "_solve", seen)
     split = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
+    monkeypatch.setattr(cb, "_solve", real)
     # programs run side by side make no custom call: a batched LAPACK call splits its batch over XLA's pool
     # and waits for it, and two at once deadlocked that pool in CI (softbot.analyses.gait_run.side_by_side_safe)
-    assert programs and all("custom_call_target=" not in t for t in programs)
+    assert len(programs) == 3 and all("custom_call_target=" not in t for t in programs)
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 1)
     one = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
     for a, b in zip((split.theta, split.tip, split.tip_axis, split.ok), (one.theta, one.tip, one.tip_axis, one.ok),
