@@ -148,9 +148,15 @@ def test_branch_and_bound_prunes_a_far_target():
 def test_design_gripper_returns_only_candidates_that_hold_with_the_margin():
     volts = np.arange(0.0, 2801.0, 100.0)
     safety = 1.05
+    # the two best-ranked candidates verified (verify=2, was 4): the first, 35,36, reaches too little force
+    # and is rejected, the second, 36,36, holds and is the one design returned either way (the 3rd and 4th,
+    # 36,35 and 35,35, were rejected too). Each verified candidate is a gripper of its own, whose forward
+    # solve compiles anew (~3 s each, issue 17); one rejected and one kept still test that only holding
+    # candidates come back, and the rejection is now asserted
     r = design_gripper(8e-3, 20e-3, 0.5, safety, [35, 36], 2, [2], [np.radians(45.0)], [None], volts,
-                       top_k=3, verify=4)
+                       top_k=3, verify=2)
     assert r.designs, r.rejected
+    assert r.rejected  # a verified candidate that does not hold was left out
     assert isinstance(r, Result)
     for d in r.designs:
         blocks = [blk.make_block(dict(zip(("D", "L", "lambda1"), design(i), strict=True))) for i in d.ids]
