@@ -174,12 +174,16 @@ def test_peak_over_drives_each_design_at_its_own_speed_peak(cli, capsys, monkeyp
         assert out["peak_frequency"][k] == (200, 250, 300)[int(np.argmax(curves[match[0]]))]
     assert used == {0, 1}
     monkeypatch.setattr(sw_walk, "batched_points", real)
-    for k, ang in enumerate((45, 60)):
-        speeds = []
-        for f in (200, 250, 300):
-            assert cli(["sweep", str(EXAMPLE), "--over", f"leg_angle={ang}deg", "--set", f"frequency={f}Hz",
-                        *common]) == 0
-            speeds.append(json.loads(capsys.readouterr().out)["speed_mm_s"][0])
+    # the six walks alone as one sweep over angle x frequency, no --peak-over: a plain sweep walks each point
+    # on its own (the kind's evaluate, a single gait, as a one-point sweep did), so these are the same walks
+    # as six one-point sweeps (--over leg_angle, --set frequency), bit for bit, in one command, not six (issue 17)
+    assert cli(["sweep", str(EXAMPLE), "--over", "leg_angle=45,60deg", "--over", "frequency=200:300:50Hz",
+                *common]) == 0
+    grid = json.loads(capsys.readouterr().out)
+    assert grid["axes"] == {"leg_angle": [45.0, 60.0], "frequency": [200.0, 250.0, 300.0]}
+    for k in range(2):
+        speeds = grid["speed_mm_s"][k]
+        assert len(speeds) == 3
         assert min(speeds) > 0 and out["speed_mm_s"][k] > 0
         assert max(speeds) / 5 < out["speed_mm_s"][k] < 5 * max(speeds)
 
