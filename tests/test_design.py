@@ -148,9 +148,15 @@ def test_branch_and_bound_prunes_a_far_target():
 def test_design_gripper_returns_only_candidates_that_hold_with_the_margin():
     volts = np.arange(0.0, 2801.0, 100.0)
     safety = 1.05
+    # the two best-ranked candidates verified (verify=2, was 4): the first, 35,36, reaches too little force
+    # and is rejected, the second, 36,36, holds and is the one design returned either way (the 3rd and 4th,
+    # 36,35 and 35,35, were rejected too). Each verified candidate is a gripper of its own, whose forward
+    # solve compiles anew (~3 s each, issue 17); one rejected and one kept still test that only holding
+    # candidates come back, and the rejection is now asserted
     r = design_gripper(8e-3, 20e-3, 0.5, safety, [35, 36], 2, [2], [np.radians(45.0)], [None], volts,
-                       top_k=3, verify=4)
+                       top_k=3, verify=2)
     assert r.designs, r.rejected
+    assert r.rejected  # a verified candidate that does not hold was left out
     assert isinstance(r, Result)
     for d in r.designs:
         blocks = [blk.make_block(dict(zip(("D", "L", "lambda1"), design(i), strict=True))) for i in d.ids]
@@ -234,18 +240,25 @@ def test_a_large_batch_solved_from_several_threads_equals_one_thread(monkeypatch
     assert eq.cpu_threads(n, 64) == ((os.cpu_count() or 1) if on_cpu else 1)  # one thread per core, on a CPU
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 3)
     programs: list[str] = []
-
-    def seen(call, arrays, *a, **k):  # the program the threads run (here at the whole batch's size)
-        programs.append(jax.jit(call).lower(*arrays).compile().as_text())
-        return eq.threaded(call, arrays, *a, **k)
-
     import softbot.analyses.chain_batch as cb
 
-    monkeypatch.setattr(cb, "threaded", seen)
+    real = cb._solve
+
+    # the program each thread runs, read from the very call it makes (its part's arguments): lowering a jitted
+    # function with arguments it was just called with compiles nothing anew, where the program was compiled
+    # before at the whole batch's size, one more compilation of the batched solve (~5 s, issue 17). The text
+    # checked is that of the programs that do run side by side, so the check is the same, or closer
+    def seen(*a):
+        out = real(*a)
+        programs.append(real.lower(*a).compile().as_text())
+        return out
+
+    monkeypatch.setattr(cb, "_solve", seen)
     split = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
+    monkeypatch.setattr(cb, "_solve", real)
     # programs run side by side make no custom call: a batched LAPACK call splits its batch over XLA's pool
     # and waits for it, and two at once deadlocked that pool in CI (softbot.analyses.gait_run.side_by_side_safe)
-    assert programs and all("custom_call_target=" not in t for t in programs)
+    assert len(programs) == 3 and all("custom_call_target=" not in t for t in programs)
     monkeypatch.setattr(eq, "cpu_threads", lambda n, b: 1)
     one = solve_design_chains(table, index, phi, 2200.0, 0.01, batch_size=64)
     for a, b in zip((split.theta, split.tip, split.tip_axis, split.ok), (one.theta, one.tip, one.tip_axis, one.ok),
