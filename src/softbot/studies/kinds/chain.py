@@ -54,9 +54,13 @@ def chain(inputs: ChainInputs, built: Chain | None = None) -> ChainAnswer:
     from these inputs (``softbot serve`` keeps them warm)."""
     model = build_chain(inputs) if built is None else built
     r = sweep_chain(model, inputs.voltages, inputs.load, inputs.force)
-    load = inputs.load if inputs.force is None else float(np.linalg.norm(inputs.force))
     return ChainAnswer(inputs=inputs, chain=model, bend=r,
-                       flags=block_flags(inputs.values, r.voltage, load, r.theta, r.field))
+                       flags=block_flags(inputs.values, r.voltage, _tip_load(inputs), r.theta, r.field))
+
+
+def _tip_load(inputs: ChainInputs) -> float:
+    """The tip load the envelope's payload bound checks (N): the hanging weight, or a tip force's size."""
+    return inputs.load if inputs.force is None else float(np.linalg.norm(inputs.force))
 
 
 def creeping_chain(inputs: ChainInputs, film_path: str, initial: str = "relaxed") -> CreepAnswer:
@@ -69,7 +73,6 @@ def creeping_chain(inputs: ChainInputs, film_path: str, initial: str = "relaxed"
     film = load_params(film_path, "--film")
     t, v = history_times(inputs.history)
     r = creep_chain(build_chain(inputs), film.law(), t, v, load=inputs.load, force=inputs.force, initial=initial)
-    load = inputs.load if inputs.force is None else float(np.linalg.norm(inputs.force))
     return CreepAnswer(creep=r, film=film.name, model=film.spec.name, parameters=inputs.parameters,
                        chain=True, ids=inputs.ids,
-                       envelope=block_flags(inputs.values, r.voltage, load, r.theta, film=False))
+                       envelope=block_flags(inputs.values, r.voltage, _tip_load(inputs), r.theta, film=False))
