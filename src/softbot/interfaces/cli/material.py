@@ -129,9 +129,8 @@ def run_predict(args: argparse.Namespace) -> int:
         _plot(args.plot, curves, [np.asarray(c["stress_predicted"]) * cv.stress_factor
                                   for c, cv in zip(pr.curves, curves, strict=True)], f"prediction: {law.spec.name}")
     if args.json:
-        curves_json = [{"file": c["file"], "r2": c["r2"], "nrmse": c["nrmse"], "stress_unit": c["stress_unit"],
-                        "stress_predicted": c["stress_predicted"]} for c in pr.to_json()["curves"]]
-        print_result(pr, as_json=True, curves=curves_json)
+        print_result(pr, as_json=True, curves=[{k: c[k] for k in ("file", "r2", "nrmse", "stress_unit",
+                                                                  "stress_predicted")} for c in pr.curves])
         return 0
     print_result(pr, as_json=False, headers=["file", "R2", "nRMSE"],
                  rows=[[c["file"], c["r2"], c["nrmse"]] for c in pr.curves], title=f"{law.name}: {law.spec.name}")
