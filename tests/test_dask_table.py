@@ -44,22 +44,6 @@ def _same(a: Table, b: Table) -> None:
             assert x == y, f.name
 
 
-def worker_cache_env() -> dict[str, str]:
-    """This process's persistent compile cache (``softbot.configure``'s) in the environment, for the worker
-    processes: a worker does not call ``configure`` (it inherits JAX_ENABLE_X64 only), so without it each
-    fresh worker compiles the table's solver anew, several seconds each time in every test (issue 17).
-    The workers still compute every chunk themselves, in processes of their own; the cache only spares
-    the compile of what another process compiled (its key holds the program and the XLA flags, so a
-    worker under other settings compiles anew and is compared bit for bit as before)."""
-    import jax
-
-    names = ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
-             "jax_persistent_cache_min_entry_size_bytes")
-    if not getattr(jax.config, names[0]):
-        return {}
-    return {name.upper(): str(getattr(jax.config, name)) for name in names}  # JAX reads each from its upper-case name
-
-
 # run on every worker (``client.run(exec, SLOW, {})``): each chunk of the table held SLOW_S seconds there;
 # UNSLOW undoes it
 SLOW_S = 0.25
@@ -81,13 +65,24 @@ tb.lookup_table = getattr(tb.lookup_table, "real", tb.lookup_table)
 
 @pytest.fixture(scope="module")
 def executor():  # type: ignore[no-untyped-def]
-    with cluster(2, None, env=worker_cache_env()) as ex:
+    # the workers inherit this process's environment, where softbot.configure() (conftest) put float64 and the
+    # compile cache: a fresh worker loads what another process compiled instead of compiling the table's
+    # solver anew in every test. The workers still compute every chunk themselves; the cache's key holds the
+    # program and the XLA flags, so a worker under other settings compiles anew and is compared bit for bit
+    with cluster(2, None) as ex:
         yield ex
 
 
 @pytest.fixture(scope="module")
 def ref12() -> Table:
     return chunked_table(VOLTS, LOADS, chunk=12)
+
+
+def test_the_workers_have_this_process_s_float64_and_compile_cache(executor: DaskExecutor) -> None:
+    import jax
+
+    got = executor.client.run(lambda: (os.environ.get("JAX_ENABLE_X64"), os.environ.get("JAX_COMPILATION_CACHE_DIR")))
+    assert len(got) == 2 and set(got.values()) == {("1", jax.config.jax_compilation_cache_dir)}
 
 
 def test_two_workers_equal_the_in_process_table(executor: DaskExecutor, ref12: Table) -> None:
@@ -195,10 +190,10 @@ def test_cli_table_with_two_workers_writes_the_in_process_file(tmp_path: Path,
     from softbot.interfaces.cli.main import main
 
     a, b, answers = tmp_path / "a.csv", tmp_path / "b.csv", tmp_path / "answers.json"
-    # the compile cache in the environment, so the workers of its cluster find what its first run compiled
-    # (worker_cache_env says why that still tests the workers' own results)
+    # the compile cache in the environment (configure()'s, inherited), so the workers of its cluster find what
+    # its first run compiled (the executor fixture says why that still tests the workers' own results)
     r = subprocess.run([sys.executable, "-c", CLI_TWICE, *GRID, str(b), str(answers)], capture_output=True,
-                       text=True, env={**os.environ, "PYTHONPATH": SRC, **worker_cache_env()}, timeout=300)
+                       text=True, env={**os.environ, "PYTHONPATH": SRC}, timeout=300)
     assert r.returncode == 0, r.stderr
     assert main(["table", *GRID, "--out", str(a)]) == 0
     capsys.readouterr()
