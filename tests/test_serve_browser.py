@@ -333,25 +333,12 @@ def test_frame_and_walk_pages_cancel_their_walks_through_the_one_job_code(page, 
     for script in ("frame.js", "walk.js"):  # the pages keep their fields and display, not a job's life
         text = page.request.get(f"{server}/static/{script}").text()
         assert "/api/jobs/${" not in text and "DELETE" not in text, script
-    # 551 frequencies, 69 chunks of 8: tens of seconds even with the walk compiled (cancelled after a chunk)
-    long = {"freq": "5:60:0.1Hz", "cycles": "8", "steps": "200"}
-
     page.goto(f"{server}/frame")
     assert settled(page) == "ready"
-    for name, value in long.items():
-        page.locator(f"#walk-{name}").fill(value)
-    page.locator("#walk-go").click()
-    page.wait_for_function("document.getElementById('walk-text').textContent.startsWith('frequencies')",
-                           timeout=120e3)
-    assert page.evaluate("document.body.dataset.walk") == "busy"
+    _start_long_walk(page, "walk-", go="walk-go", text="walk-text", state="walk")
     assert page.locator("#walk-go").is_disabled() and page.locator("#walk-stop").is_enabled()
-    page.locator("#walk-stop").click()
-    page.wait_for_function("['done', 'failed', 'cancelled'].includes(document.body.dataset.walk)", timeout=60e3)
-    assert page.evaluate("document.body.dataset.walk") == "cancelled"
-    assert page.locator("#walk-text").inner_text().startswith("cancelled")
+    _cancel_walk(page, server, stop="walk-stop", text="walk-text", state="walk", job="lastWalkJob")
     assert page.locator("#walk-go").is_enabled() and page.locator("#walk-stop").is_disabled()
-    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastWalkJob')}").json()
-    assert job["state"] == "cancelled" and "result" not in job
     assert page.evaluate("document.getElementById('speed').data.every(t => !t.name.startsWith('walked'))")
     assert page.evaluate("document.body.dataset.state") == "ready"  # the robot's own answer stays shown
     shot(page, "frame-walk-cancelled")
@@ -363,23 +350,37 @@ def test_frame_and_walk_pages_cancel_their_walks_through_the_one_job_code(page, 
     assert settled(page, state=("done", "failed", "error")) == "failed"
     assert page.locator(".field-error[data-fields~='--cycles']").is_visible()
     assert page.locator("input.bad").evaluate_all("els => els.map(e => e.id)") == ["cycles"]
-    for name, value in long.items():
-        page.locator(f"#{name}").fill(value)
-    page.locator("#go").click()
-    page.wait_for_function("document.getElementById('progress-text').textContent.startsWith('frequencies')",
-                           timeout=120e3)
-    assert page.evaluate("document.body.dataset.state") == "busy"
+    _start_long_walk(page, "", go="go", text="progress-text", state="state")
     assert page.locator(".field-error:visible").count() == 0 and page.locator("input.bad").count() == 0
     assert page.locator("#go").is_disabled() and page.locator("#map").is_disabled()
-    page.locator("#stop").click()
-    assert settled(page, timeout=60, state=("done", "failed", "cancelled")) == "cancelled"
-    assert page.locator("#progress-text").inner_text().startswith("cancelled")
+    _cancel_walk(page, server, stop="stop", text="progress-text", state="state", job="lastJob")
     assert page.locator("#go").is_enabled() and page.locator("#map").is_enabled()
     assert page.locator("#stop").is_disabled()
-    job = page.request.get(f"{server}/api/jobs/{page.evaluate('window.lastJob')}").json()
-    assert job["state"] == "cancelled" and "result" not in job
     assert page.locator("#answer tbody tr").count() == 0
     shot(page, "walk-cancelled")
+
+
+# 551 frequencies, 69 chunks of 8: tens of seconds even with the walk compiled (cancelled after a chunk)
+LONG_WALK = {"freq": "5:60:0.1Hz", "cycles": "8", "steps": "200"}
+
+
+def _start_long_walk(pg, prefix: str, go: str, text: str, state: str) -> None:
+    """LONG_WALK in the page's fields (ids ``prefix`` + name), started by ``#go``: running, "busy"."""
+    for name, value in LONG_WALK.items():
+        pg.locator(f"#{prefix}{name}").fill(value)
+    pg.locator(f"#{go}").click()
+    pg.wait_for_function(f"document.getElementById('{text}').textContent.startsWith('frequencies')", timeout=120e3)
+    assert pg.evaluate(f"document.body.dataset.{state}") == "busy"
+
+
+def _cancel_walk(pg, server: str, stop: str, text: str, state: str, job: str) -> None:
+    """``#stop`` clicked: the page and the server (the job ``window[job]``) both say cancelled, no result."""
+    pg.locator(f"#{stop}").click()
+    pg.wait_for_function(f"['done', 'failed', 'cancelled'].includes(document.body.dataset.{state})", timeout=60e3)
+    assert pg.evaluate(f"document.body.dataset.{state}") == "cancelled"
+    assert pg.locator(f"#{text}").inner_text().startswith("cancelled")
+    got = pg.request.get(f"{server}/api/jobs/{pg.evaluate(f'window.{job}')}").json()
+    assert got["state"] == "cancelled" and "result" not in got
 
 
 def test_design_page_bad_field_shows_the_cli_line_beside_it(page, server, capsys):
