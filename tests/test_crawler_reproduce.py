@@ -101,6 +101,18 @@ def test_cli_reproduce_json(monkeypatch, capsys, rows):
     out = json.loads(capsys.readouterr().out)
     assert out["study"] == "piezo-crawler" and len(out["rows"]) == 9
     assert any(r["tolerance"] == "identified" for r in out["rows"])
+    # a Result like every command's answer: converged row by row, every row's flags once at the head
+    assert out["method"].startswith("reproduction") and out["converged"] == [
+        not any(f["name"].endswith("not_converged") for f in r["flags"]) for r in out["rows"]]
+    names = {f["name"] for r in out["rows"] for f in r["flags"]}
+    assert {f["name"] for f in out["flags"]} == names and len(out["flags"]) <= sum(len(r["flags"]) for r in out["rows"])
+    from softbot.results import Result
+    from softbot.studies.papers.reproduce import Reproduction
+
+    answer = Reproduction("piezo-crawler", tuple(rows.values()))
+    ds = answer.to_dataset()
+    assert isinstance(answer, Result) and list(ds["quantity"].values) == [r["quantity"] for r in out["rows"]]
+    assert all("units" in ds[k].attrs for k in ds.variables) and ds.attrs["study"] == "piezo-crawler"
 
 
 NUMERIC = (PEAK, SPEED, THRESHOLD, FASTEST_V, STEP)

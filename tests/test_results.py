@@ -105,3 +105,36 @@ def test_gaits_and_speed_curves_are_results(gaits) -> None:
     assert "above_coercive_field" in [f.name for f in g.flags]
     assert "above_coercive_field" in [f.name for f in curve.flags]
     assert curve.to_json()["freq_hz"] == [240.0, 300.0]
+
+
+def test_the_demo_answers_with_a_result_a_failed_section_kept_and_the_command_red(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """Two stand-in sections, one that raises: the report still holds both, the result says which
+    one ran, and ``softbot demo`` prints it through print_result and exits 1."""
+    import sys
+    import types
+
+    from softbot.interfaces.cli.main import main
+    from softbot.interfaces.report import demo
+    from softbot.interfaces.report.section import Section
+
+    good, bad = types.ModuleType("demo_good"), types.ModuleType("demo_bad")
+    good.run = lambda out: Section(title="a good section", paragraphs=["fine"])  # type: ignore[attr-defined]
+
+    def broken(out: Path) -> Section:
+        raise RuntimeError("a section that breaks")
+
+    bad.run = broken  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "demo_good", good)
+    monkeypatch.setitem(sys.modules, "demo_bad", bad)
+    monkeypatch.setattr(demo, "SECTIONS", ["demo_good", "demo_bad"])
+    report = demo.run_demo(tmp_path / "r1")
+    assert isinstance(report, Result) and report.converged == (True, False)
+    assert "a section that breaks" in report.index.read_text()
+    d = json.loads(json.dumps(report.to_json(), allow_nan=False))
+    assert [s["ran"] for s in d["sections"]] == [True, False] and d["flags"] == []
+    ds = report.to_dataset()
+    assert all("units" in ds[k].attrs for k in ds.variables) and ds.attrs["converged"] == 0
+    assert main(["demo", "--out", str(tmp_path / "r2")]) == 1
+    out = capsys.readouterr().out
+    assert "converged: no (1 of 2 not)" in out and "a good section" in out and "(FAILED)" in out

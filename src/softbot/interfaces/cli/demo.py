@@ -25,10 +25,10 @@ def run(args: argparse.Namespace) -> int:
         probe.unlink()
     except OSError as exc:
         raise InputError("--out", f"cannot write to {str(out)!r}: {exc.strerror or exc}") from None
+    from softbot.interfaces.cli.common import print_result
     from softbot.interfaces.report.demo import run_demo
 
-    index, summary = run_demo(out)
-    for title, ok, seconds in summary:
-        print(f"{'ok    ' if ok else 'FAILED'} {seconds:7.2f} s  {title}")
-    print(f"report: {index}")
-    return 0 if all(ok for _, ok, _ in summary) else 1
+    report = run_demo(out)
+    print_result(report, as_json=False, title=f"report: {report.index}", headers=["section", "ran", "seconds"],
+                 rows=[[t, ok, round(sec, 2)] for t, ok, sec in report.sections])
+    return 0 if all(report.converged) else 1

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from softbot.interfaces.cli.common import add_output_options, print_json, print_table
+from softbot.interfaces.cli.common import add_output_options, print_result
 from softbot.studies.papers.reproduce import REPRODUCTIONS, reproduce  # the names only; each study loads on use
 
 
@@ -16,36 +16,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    rows = reproduce(args.name)
-    if args.json:
-        print_json(
-            {
-                "study": args.name,
-                "rows": [
-                    {
-                        "quantity": r.quantity,
-                        "paper": r.paper,
-                        "softbot": r.softbot,
-                        "difference": r.difference,
-                        "unit": r.unit,
-                        "tolerance": r.tolerance,
-                        "uncertainty": r.uncertainty,
-                        "within": r.within,
-                        "note": r.note,
-                        "flags": [f.as_dict() for f in r.flags],
-                    }
-                    for r in rows
-                ],
-            }
-        )
-    else:
-        print_table(
-            ["quantity", "paper", "softbot", "difference", "unit", "tolerance", "within", "flags"],
-            [[r.quantity, r.paper, r.softbot, r.difference, r.unit, r.tolerance, r.within,
-              ", ".join(dict.fromkeys(f.name for f in r.flags)) or "-"] for r in rows],
-            title=f"reproduction: {args.name}",
-        )
-        for r in rows:
-            if r.note:
-                print(f"- {r.quantity}: {r.note}")
+    answer = reproduce(args.name)
+    rows = answer.rows
+    print_result(answer, as_json=args.json, title=f"reproduction: {args.name}",
+                 headers=["quantity", "paper", "softbot", "difference", "unit", "tolerance", "within", "flags"],
+                 rows=[[r.quantity, r.paper, r.softbot, r.difference, r.unit, r.tolerance, r.within,
+                        ", ".join(dict.fromkeys(f.name for f in r.flags)) or "-"] for r in rows],
+                 notes=tuple(f"- {r.quantity}: {r.note}" for r in rows if r.note))
     return 0

@@ -11,10 +11,16 @@ import html
 import importlib
 import time
 import traceback
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from softbot.interfaces.files import atomic_write_text
 from softbot.interfaces.report.section import Section
+from softbot.results import Flag, dataset_attrs, header
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 SECTIONS: list[str] = [
     "softbot.interfaces.report.blocks",
@@ -23,7 +29,39 @@ SECTIONS: list[str] = [
 ]
 
 
-def run_demo(out_dir: str | Path) -> tuple[Path, list[tuple[str, bool, float]]]:
+@dataclass(frozen=True)
+class DemoReport:
+    """What ``softbot demo`` made: a ``Result`` whose ``converged`` says, section by section, that the
+    section ran (a failed one is in the report with its traceback, and the command exits 1)."""
+
+    index: Path
+    sections: tuple[tuple[str, bool, float], ...]  # (title, ran, seconds)
+
+    method = "softbot demo: one report (index.html and PNG plots) of every robot softbot models"
+    flags: tuple[Flag, ...] = ()  # each section's own flags are in its part of the report
+
+    @property
+    def converged(self) -> tuple[bool, ...]:
+        return tuple(ok for _, ok, _ in self.sections)
+
+    def to_json(self) -> dict[str, Any]:
+        return {**header(self), "index": str(self.index),
+                "sections": [{"title": t, "ran": ok, "seconds": s} for t, ok, s in self.sections]}
+
+    def to_dataset(self) -> xr.Dataset:
+        import xarray as xr
+
+        ds = xr.Dataset({"ran": ("section", list(self.converged)),
+                         "seconds": ("section", [s for _, _, s in self.sections])},
+                        coords={"section": [t for t, _, _ in self.sections]})
+        ds["ran"].attrs["units"] = ""
+        ds["seconds"].attrs["units"] = "s"
+        ds.coords["section"].attrs["units"] = ""
+        ds.attrs.update(dataset_attrs(self), index=str(self.index))
+        return ds
+
+
+def run_demo(out_dir: str | Path) -> DemoReport:
     from rich.progress import Progress
 
     out = Path(out_dir)
@@ -47,7 +85,7 @@ def run_demo(out_dir: str | Path) -> tuple[Path, list[tuple[str, bool, float]]]:
             summary.append((sec.title, ok, time.perf_counter() - t))
             progress.advance(task)
     atomic_write_text(out / "index.html", _render(sections))
-    return out / "index.html", summary
+    return DemoReport(out / "index.html", tuple(summary))
 
 
 def _render(sections: list[Section]) -> str:
