@@ -78,15 +78,23 @@ def test_finger_energy_derivatives_equal_autodiff():
 
 @pytest.mark.parametrize("solver", [Newton(), FixedNewton(iters=8), LocalNewton()])
 def test_minimize_under_jit_equals_eager(solver):
+    """Called outside jit, ``minimize`` runs compiled (once per energy, solver and shapes); inside a
+    jitted function it is traced into it; under ``jax.disable_jit()`` it runs op by op. The three are one
+    computation: the same iterate to round-off, the same iterations and verdicts."""
     c = chain_of([63, 35, 4], phi=[0.0, 0.3, 0.0])
     x0 = bending.decoupled_guess(c, jnp.asarray(1200.0))
     args = (jnp.asarray(1200.0), jnp.asarray(0.03), jnp.zeros(3), c)
-    eager = minimize(ch.ENERGY, x0, args, solver)
-    jitted = jit_minimize(ch.ENERGY, x0, args, solver)
+    compiled = minimize(ch.ENERGY, x0, args, solver)
+    n = jit_minimize._cache_size()
+    again = minimize(ch.ENERGY, x0 + 1e-3, (jnp.asarray(1100.0), *args[1:]), solver)
+    assert jit_minimize._cache_size() == n  # new numbers, same shapes: nothing compiled
+    assert bool(again.converged) and float(jnp.max(jnp.abs(again.x - compiled.x))) > 1e-6  # its own answer
     # the Energy flattens to no leaves, so it may also be an ordinary (non-static) argument
     plain = jax.jit(minimize, static_argnames=("solver",))(ch.ENERGY, x0, args, solver)
+    with jax.disable_jit():
+        eager = minimize(ch.ENERGY, x0, args, solver)
     assert bool(eager.converged) and bool(eager.stable)
-    for r in (jitted, plain):
+    for r in (compiled, plain):
         np.testing.assert_allclose(np.asarray(r.x), np.asarray(eager.x), rtol=0, atol=1e-12)
         assert bool(r.converged) == bool(eager.converged) and bool(r.stable) == bool(eager.stable)
         assert int(r.iterations) == int(eager.iterations) and r.method == eager.method == solver.method

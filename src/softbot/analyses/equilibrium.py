@@ -353,14 +353,27 @@ def jit_batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any
 
 
 def minimize(energy: EnergyLike, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:
-    """The equilibrium of ``energy(x, *args)`` nearest ``x0`` that ``solver`` finds. Pure: jit it with
-    ``energy`` and ``solver`` static (``jit_minimize``), or call it inside a jitted function."""
-    return (solver or Newton()).minimize(energy, x0, args)
+    """The equilibrium of ``energy(x, *args)`` nearest ``x0`` that ``solver`` finds. Pure: call it
+    inside a jitted function, or outside one, where it runs compiled (``jit_minimize``: once per
+    energy, solver and shapes). Run op by op, a solver's loops would be traced and compiled anew at
+    every call (about 10 s for a 3-block chain on a 2-core machine, against milliseconds)."""
+    solver = solver or Newton()
+    if jax.config.jax_disable_jit or _traced(x0, args):  # type: ignore[attr-defined]
+        return solver.minimize(energy, x0, args)
+    return jit_minimize(energy, x0, args, solver)
+
+
+def _traced(*values: Any) -> bool:
+    return any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(values))
+
+
+def _minimize(energy: EnergyLike, x0: Array, args: tuple, solver: Solver) -> Equilibrium:
+    return solver.minimize(energy, x0, args)
 
 
 # ``minimize`` compiled once per (energy, solver, shapes of x0 and args): energies and solvers are
 # hashable values, everything numeric is an argument
-jit_minimize = jax.jit(minimize, static_argnames=("energy", "solver"))
+jit_minimize = jax.jit(_minimize, static_argnames=("energy", "solver"))
 
 PATH_METHOD = "path following (globalised Newton, then local Newton; fold by bisection + extended system)"
 

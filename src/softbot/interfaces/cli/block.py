@@ -46,8 +46,8 @@ def run(args: argparse.Namespace) -> int:
     from softbot.interfaces.cli.block_creep import history_texts, run_creep
     from softbot.robotfile.chain import read_block
 
-    inputs = read_block({"D": args.D, "L": args.L, "lambda1": args.lambda1}, sets, args.voltage, args.load,
-                        history_texts(args))
+    history = history_texts(args)  # None without --film (a history's flag is then refused)
+    inputs = read_block({"D": args.D, "L": args.L, "lambda1": args.lambda1}, sets, args.voltage, args.load, history)
     if inputs.history is not None:  # a creeping film answers a voltage history in time (cli/block_creep.py)
         return run_creep(args, inputs)
     import numpy as np
