@@ -12,10 +12,12 @@ softbot.configure()  # float64 and the compilation cache, as the softbot command
 
 # The modules whose tests compare computed numbers with references at tight tolerances (closed forms,
 # regression pins, one path against another). `make test` runs them a second time under another
-# arithmetic (OPENBLAS_CORETYPE=Prescott, XLA_FLAGS=--xla_cpu_max_isa=AVX: another BLAS kernel and XLA
-# instruction set), as `pytest -m numeric`, so a test that pins digits one machine's kernels happen to
-# give fails here before it fails on a user's machine (issue 17). The set is the cheap half of the
-# suite's reference tests: the XLA flag changes the compile cache's key, so this run compiles anew.
+# arithmetic (OPENBLAS_CORETYPE=Prescott, XLA_FLAGS="--xla_cpu_max_isa=AVX --xla_cpu_use_fusion_emitters=true":
+# another BLAS kernel, XLA instruction set and XLA's code emitters, XLA's default ones where configure()
+# does not choose the loop emitters: softbot.configuration.loop_emitters), as `pytest -m numeric`, so a
+# test that pins digits one machine's kernels happen to give fails here before it fails on a user's
+# machine (issue 17). The set is the cheap half of the suite's reference tests: the XLA flag changes the
+# compile cache's key, so this run compiles anew.
 # Left out and why: the chain bounds (inequalities with margins, no digits), the design and CLI tests
 # (built on these modules' numbers), the walking reproductions (each runs its own other-arithmetic
 # subprocess test), the process tests (both sides run under the same arithmetic).

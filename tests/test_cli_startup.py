@@ -8,6 +8,7 @@ Each check runs in a fresh interpreter, since this test process has long importe
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from typing import Any
@@ -124,14 +125,25 @@ def test_configure_sets_float64_and_the_cache_whichever_is_imported_first(order,
     assert out == {"dtype": "float64", "x64": True, "cache": cache, "env": "1", "child": [cache, "True"]}
 
 
+E, F = "--xla_cpu_multi_thread_eigen", "--xla_cpu_use_fusion_emitters"
+
+
 @pytest.mark.parametrize("given,want", [
-    (None, "--xla_cpu_multi_thread_eigen=false"),
-    ("--xla_cpu_max_isa=AVX", "--xla_cpu_max_isa=AVX --xla_cpu_multi_thread_eigen=false"),
-    ("--xla_cpu_multi_thread_eigen=true", "--xla_cpu_multi_thread_eigen=true"),  # the user's own choice kept
+    (None, f"{E}=false {F}=false"),
+    ("--xla_cpu_max_isa=AVX", f"--xla_cpu_max_isa=AVX {E}=false {F}=false"),
+    (f"{E}=true", f"{E}=true {F}=false"),  # the user's own choice kept
+    (f"{F}=true", f"{F}=true {E}=false"),  # so (the test command's other-arithmetic pass)
 ])
-def test_configure_turns_the_eigen_pool_single_threaded_unless_the_user_chose(given, want, tmp_path):
+def test_configure_sets_the_eigen_pool_and_the_emitters_unless_the_user_chose(given, want, tmp_path):
     """configure() adds --xla_cpu_multi_thread_eigen=false to XLA_FLAGS (the pool once hung two walking
-    batches run side by side: softbot.configuration.single_threaded_eigen), keeping the user's other flags."""
+    batches run side by side: softbot.configuration.single_threaded_eigen) and, with this jaxlib,
+    --xla_cpu_use_fusion_emitters=false (compiles far faster: loop_emitters), keeping the user's other flags
+    and their own value of either; XLA starts with them and computes."""
+    from importlib.metadata import version
+
+    from softbot.configuration import EMITTERS_MEASURED
+    if not version("jaxlib").startswith(EMITTERS_MEASURED):
+        want = " ".join(w for w in want.split() if not w.startswith(f"{F}=false"))
     env = _no_x64_env(tmp_path)
     env.pop("XLA_FLAGS", None)
     if given is not None:
@@ -140,6 +152,18 @@ def test_configure_turns_the_eigen_pool_single_threaded_unless_the_user_chose(gi
                  "import jax.numpy as jnp\nout = {'before': before, 'after': os.environ['XLA_FLAGS'], "
                  "'sum': float(jnp.ones(3).sum())}", env=env)
     assert out == {"before": given, "after": want, "sum": 3.0}
+
+
+def test_the_emitters_flag_is_given_only_to_a_measured_jaxlib(monkeypatch):
+    """XLA stops at start-up on a flag it does not know: a jaxlib release not measured with the flag is
+    left XLA's default, not given a flag it may have dropped."""
+    from softbot.configuration import loop_emitters
+
+    monkeypatch.delenv("XLA_FLAGS", raising=False)
+    assert loop_emitters("0.11.0") is False and "XLA_FLAGS" not in os.environ
+    assert loop_emitters("0.10.2") is True and os.environ["XLA_FLAGS"] == f"{F}=false"
+    monkeypatch.setenv("XLA_FLAGS", f"{F}=true")
+    assert loop_emitters("0.10.2") is True and os.environ["XLA_FLAGS"] == f"{F}=true"
 
 
 def test_configure_then_a_jax_submodule_import_still_configures(tmp_path):

@@ -14,6 +14,9 @@
   arguments are parsed, the robot file and the data files read, ``--set`` applied, every range, output
   path and input validated, exactly as a person's run does them; the minutes of computation are not
   done. The stop must be reached (an input refused before it fails here with the CLI's one line).
+  The same commands are also computed in full, as written, by ``make test-long`` (``SOFTBOT_LONG_DOCS=1``;
+  CI runs it after the test command): tens of minutes on 2 cores, so the README's test command skips
+  them, saying so.
 
 An option group in square brackets (``[--plot gait.png]``: optional, as the page writes it) is given.
 """
@@ -21,6 +24,8 @@ An option group in square brackets (``[--plot gait.png]``: optional, as the page
 from __future__ import annotations
 
 import glob
+import json
+import os
 import shlex
 import shutil
 import sys
@@ -163,6 +168,37 @@ def test_long_command_parses_reads_and_validates(block: Any, command: str, code:
     err = capsys.readouterr().err
     assert code_got is None, f"{block.name}: {command!r} stopped with exit {code_got} before its computation:\n{err}"
     assert got, "the analysis was not asked"
+
+
+LONG = os.environ.get("SOFTBOT_LONG_DOCS") == "1"
+
+
+@pytest.mark.skipif(not LONG, reason="computed in full only by `make test-long` (SOFTBOT_LONG_DOCS=1, CI runs it): "
+                                     "walks, sweeps, designs and the demo take minutes each")
+@pytest.mark.timeout(2700)  # the crawler's sweep of 16 designs' speed peaks is the longest: ~10 min cold, 2 cores
+@pytest.mark.parametrize("block,command,code", DRY)
+def test_long_command_computes_and_answers(block: Any, command: str, code: int, workdir: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """The command as written, computed in full: its exit code is the page's, it answers the one way every
+    command does (method, converged, flags: print_result, or the same three keys in --json), and every file
+    it says it writes is there."""
+    from softbot.interfaces.cli.main import main
+
+    argv = argv_of(command)
+    got = main(argv)
+    out = capsys.readouterr()
+    assert got == code, f"{block.name}: {command!r} exited {got}, expected {code}\n{out.err[-2000:]}"
+    if "--json" in argv:
+        answer = json.loads(out.out)
+        assert {"method", "converged", "flags"} <= set(answer), f"{block.name}: {command!r}: {sorted(answer)}"
+    else:
+        assert out.out.startswith("method: ") and "\nflags: " in out.out, f"{block.name}: {command!r}\n{out.out}"
+    for flag in ("--out", "--plot", "--animate"):
+        if flag in argv:
+            written = workdir / argv[argv.index(flag) + 1]
+            assert written.exists(), f"{block.name}: {command!r} wrote no {written.name}"
+    if argv[0] == "demo":
+        assert (workdir / "report" / "index.html").is_file()
 
 
 @pytest.mark.parametrize("block,commands", SEQUENCES)

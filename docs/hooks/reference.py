@@ -74,7 +74,8 @@ NOT_RUN: dict[str, dict[str, Any]] = tomllib.loads((Path(__file__).parent / "not
 HOW = {
     "session": "the tests run it as written, its rows the test session's one reproduction",
     "python": "the tests run its code as written, in-process",
-    "dry": "the tests run it as written up to the computation (parsed, its files read, every input validated)",
+    "dry": ("the test command runs it as written up to the computation (parsed, its files read, every input "
+            "validated); `make test-long`, which CI runs, computes it in full"),
     "sequence": "the tests run it as written and in full, after the block's lines before it, in one folder",
 }
 

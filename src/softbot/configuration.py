@@ -57,7 +57,8 @@ def cache_dir(compile_cache: str | os.PathLike[str] | bool | None = None) -> str
 def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | None = None) -> None:
     """Set JAX for softbot, for the whole process: float64 (``x64``) and the persistent compilation
     cache (``compile_cache``: None = ``SOFTBOT_JAX_CACHE`` or ``~/.cache/softbot/jax``, False = none,
-    or a directory), and XLA's Eigen pool single-threaded (``single_threaded_eigen``). Does not import JAX;
+    or a directory), XLA's Eigen pool single-threaded (``single_threaded_eigen``) and XLA's CPU code made by
+    its loop emitters (``loop_emitters``). Does not import JAX;
     applied when JAX is imported if it is not yet. Float64 and the cache are also put in the environment,
     for the processes this one starts (Dask workers: they share the cache, not only this process)."""
     settings: dict[str, Any] = {"jax_enable_x64": bool(x64)}
@@ -74,6 +75,7 @@ def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | N
         else:
             os.environ[name.upper()] = str(settings[name])
     single_threaded_eigen()
+    loop_emitters()
     jax = sys.modules.get("jax")
     if jax is not None and hasattr(jax, "config"):
         _apply(jax, settings)
@@ -102,9 +104,47 @@ def single_threaded_eigen() -> None:
     parallelism is its batches, not Eigen's. Read when JAX starts its CPU backend, so it acts where
     ``configure`` runs before the first computation (the ``softbot`` command, the tests); the processes
     this one starts inherit it."""
+    _add_xla_flag(EIGEN_FLAG, "false")
+
+
+EMITTERS_FLAG = "--xla_cpu_use_fusion_emitters"
+# the jaxlib releases whose XLA knows EMITTERS_FLAG and was measured with it: XLA stops at start-up on a flag
+# it does not know, so a release not measured gets XLA's own default (slower compiles, nothing else)
+EMITTERS_MEASURED = ("0.10.",)
+
+
+def loop_emitters(jaxlib_version: str | None = None) -> bool:
+    """``--xla_cpu_use_fusion_emitters=false`` added to ``XLA_FLAGS`` where this jaxlib was measured with
+    it (``EMITTERS_MEASURED``; a value the user set is kept); whether it is in the flags now.
+
+    Why: XLA's CPU fusion emitters (its default now) take far longer to compile softbot's large programs
+    (a chain's Newton solve, the walking engine's run) than the loop emitters before them, and the code
+    they make runs no faster. Measured on a 2-core machine, jaxlib 0.10.2, a fresh compile cache each
+    time, 54 tests (test_design, test_energy, test_bristle_robot) run twice each way: 316 and 312 s with
+    the fusion emitters, 235 and 232 s with the loop emitters; XLA's compile time in the first pair 320 →
+    185 s (the walking program 8.8 → 6.0 s a batch shape, a chain table's solve 4.3 → 1.8 s).
+    ``benchmarks/run.py walk blocks``, two runs each way: the same steps/s and solves/s within the
+    machine's noise (walking 2.29e6/1.51e6 → 2.23e6/1.56e6 steps/s; a 4-block chain's batched solves
+    2.4e4/3.0e4 → 4.6e4/3.2e4 a second), compiles 10-30 % shorter. The arithmetic differs by round-off
+    only; the test command's other-arithmetic pass runs with the fusion emitters (the Makefile's
+    ``OTHER_ARITHMETIC``), so a test that held under one of them only would fail there."""
+    if jaxlib_version is None:
+        try:
+            from importlib.metadata import version
+
+            jaxlib_version = version("jaxlib")
+        except Exception:  # noqa: BLE001 - not installed as a distribution: leave XLA's default
+            return EMITTERS_FLAG in os.environ.get("XLA_FLAGS", "")
+    if jaxlib_version.startswith(EMITTERS_MEASURED):
+        _add_xla_flag(EMITTERS_FLAG, "false")
+    return EMITTERS_FLAG in os.environ.get("XLA_FLAGS", "")
+
+
+def _add_xla_flag(flag: str, value: str) -> None:
+    """``flag=value`` appended to ``XLA_FLAGS`` unless the flag is there already (the user's value kept)."""
     flags = os.environ.get("XLA_FLAGS", "")
-    if EIGEN_FLAG not in flags:
-        os.environ["XLA_FLAGS"] = f"{flags} {EIGEN_FLAG}=false".strip()
+    if flag not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} {flag}={value}".strip()
 
 
 def _apply(jax: Any, settings: dict[str, Any]) -> None:
