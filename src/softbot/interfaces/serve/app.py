@@ -82,34 +82,43 @@ def _robot_kinds(robots: dict[str, Path]) -> list[dict[str, Any]]:
     return listed
 
 
-def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette:
-    """The application; ``robots``: robot files or folders of them for the frame and walking pages;
-    ``warm``: compile the default chain's answer in the background at start-up."""
-    from softbot.interfaces.serve.sweeps import result_files
+async def _fields(request: Request) -> dict[str, Any]:
+    """The request's body: a JSON object of fields, or the one line saying it must be one."""
+    try:
+        body = await request.json()
+    except ValueError:
+        body = None
+    if not isinstance(body, dict):
+        raise InputError("request", "the body must be a JSON object of fields")
+    return body
 
-    files = robot_files(robots or [])
-    results = result_files(robots or [])
-    jobs = Jobs()
 
-    async def _fields(request: Request) -> dict[str, Any]:
-        try:
-            body = await request.json()
-        except ValueError:
-            body = None
-        if not isinstance(body, dict):
-            raise InputError("request", "the body must be a JSON object of fields")
-        return body
+def _answer(command: str, compute: Any, *args: Any) -> Response:
+    try:
+        return JSONResponse(compute(*args))
+    except InputError as exc:
+        return JSONResponse(error_of(command, exc), status_code=422)
 
-    def _answer(command: str, compute: Any, *args: Any) -> Response:
-        try:
-            return JSONResponse(compute(*args))
-        except InputError as exc:
-            return JSONResponse(error_of(command, exc), status_code=422)
 
-    async def quick(request: Request) -> Response:
+def _no_such(what: str, name: str) -> Response:
+    return JSONResponse({"error": f"no such {what} {name!r}", "field": None}, status_code=404)
+
+
+class _Handlers:
+    """The API's handlers over what one application serves: its robot files and results (by name, never a
+    path) and its jobs."""
+
+    def __init__(self, robots: list[Path]) -> None:
+        from softbot.interfaces.serve.sweeps import result_files
+
+        self.files = robot_files(robots)
+        self.results = result_files(robots)
+        self.jobs = Jobs()
+
+    async def quick(self, request: Request) -> Response:
         command = request.path_params["command"]
         if command not in QUICK:
-            return JSONResponse({"error": f"no such answer {command!r}", "field": None}, status_code=404)
+            return _no_such("answer", command)
         try:
             fields = await _fields(request)
         except InputError as exc:
@@ -118,42 +127,43 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
 
         return await run_in_threadpool(_answer, command, QUICK[command], fields)
 
-    def _robot(fields: dict[str, Any]) -> Path:
+    def _robot(self, fields: dict[str, Any]) -> Path:
         name = str(fields.get("robot") or "")
-        if name not in files:
-            raise InputError("robot", f"{name!r} is not one of the served robot files ({', '.join(files) or 'none'})")
-        return files[name]
+        if name not in self.files:
+            raise InputError("robot", f"{name!r} is not one of the served robot files "
+                                      f"({', '.join(self.files) or 'none'})")
+        return self.files[name]
 
-    async def frame(request: Request) -> Response:
+    async def frame(self, request: Request) -> Response:
         command = request.path_params["command"]
         if command not in FRAME:
-            return JSONResponse({"error": f"no such answer {command!r}", "field": None}, status_code=404)
+            return _no_such("answer", command)
         try:
             fields = await _fields(request)
-            path = _robot(fields)
+            path = self._robot(fields)
         except InputError as exc:
             return JSONResponse(error_of(command, exc), status_code=400 if exc.field == "request" else 422)
         from starlette.concurrency import run_in_threadpool
 
         return await run_in_threadpool(_answer, command, FRAME[command], path, fields)
 
-    async def _start_walk_job(request: Request, compute: Callable[..., Any]) -> Response:
+    async def _start_walk_job(self, request: Request, compute: Callable[..., Any]) -> Response:
         """A walking job (a gait, a speed curve or a speed map) of the robot file the fields name."""
         try:
             fields = await _fields(request)
-            path = _robot(fields)
+            path = self._robot(fields)
         except InputError as exc:
             return JSONResponse(error_of("walk", exc), status_code=422)
-        job = jobs.start("walk", lambda tell, cancelled: compute(path, fields, tell, cancelled), error_of)
+        job = self.jobs.start("walk", lambda tell, cancelled: compute(path, fields, tell, cancelled), error_of)
         return JSONResponse(job.public(), status_code=202)
 
-    async def start_walk(request: Request) -> Response:
-        return await _start_walk_job(request, answers.walk)
+    async def start_walk(self, request: Request) -> Response:
+        return await self._start_walk_job(request, answers.walk)
 
-    async def start_map(request: Request) -> Response:
-        return await _start_walk_job(request, answers.speed_map)
+    async def start_map(self, request: Request) -> Response:
+        return await self._start_walk_job(request, answers.speed_map)
 
-    async def _start_design_job(request: Request, kind: str) -> Response:
+    async def _start_design_job(self, request: Request, kind: str) -> Response:
         """A design job (``softbot design chain`` or ``gripper``: the command's errors say ``softbot design``),
         searched in a worker process that a cancel kills (worker.py)."""
         from softbot.interfaces.serve.worker import Search
@@ -163,24 +173,24 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         except InputError as exc:
             return JSONResponse(error_of("design", exc), status_code=400)
         search = Search(kind, fields)
-        job = jobs.start("design", search.run, error_of, stop=search.stop)
+        job = self.jobs.start("design", search.run, error_of, stop=search.stop)
         return JSONResponse(job.public(), status_code=202)
 
-    async def start_design(request: Request) -> Response:
-        return await _start_design_job(request, "design_chain")
+    async def start_design(self, request: Request) -> Response:
+        return await self._start_design_job(request, "design_chain")
 
-    async def start_gripper_design(request: Request) -> Response:
-        return await _start_design_job(request, "design_gripper")
+    async def start_gripper_design(self, request: Request) -> Response:
+        return await self._start_design_job(request, "design_gripper")
 
-    async def job_state(request: Request) -> Response:
-        job = jobs.get(request.path_params["job"])
+    async def job_state(self, request: Request) -> Response:
+        job = self.jobs.get(request.path_params["job"])
         if job is None:
             return JSONResponse({"error": "no such job", "field": None}, status_code=404)
         if request.method == "DELETE":
-            jobs.cancel(job)
+            self.jobs.cancel(job)
         return JSONResponse(job.public())
 
-    async def open_sweep(request: Request) -> Response:
+    async def open_sweep(self, request: Request) -> Response:
         from starlette.concurrency import run_in_threadpool
 
         from softbot.interfaces.serve.sweeps import read_sweep
@@ -189,46 +199,53 @@ def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette
         if stored is not None:  # a result the server was started on, by its name (never a path)
             from softbot.interfaces.serve.sweeps import read_result
 
-            if stored not in results:
+            if stored not in self.results:
                 exc = InputError("result", f"{stored!r} is not one of the served results "
-                                           f"({', '.join(results) or 'none'})")
+                                           f"({', '.join(self.results) or 'none'})")
                 return JSONResponse(error_of("sweep", exc), status_code=422)
-            return await run_in_threadpool(_answer, "sweep", read_result, results[stored])
+            return await run_in_threadpool(_answer, "sweep", read_result, self.results[stored])
         data = await request.body()
         name = request.query_params.get("name") or "file"
         return await run_in_threadpool(_answer, "sweep", read_sweep, data, name)
 
-    async def result_list(request: Request) -> Response:
-        return JSONResponse({"results": list(results)})
+    async def result_list(self, request: Request) -> Response:
+        return JSONResponse({"results": list(self.results)})
 
-    async def robot_list(request: Request) -> Response:
-        return JSONResponse({"robots": _robot_kinds(files)})
+    async def robot_list(self, request: Request) -> Response:
+        return JSONResponse({"robots": _robot_kinds(self.files)})
 
-    async def page(request: Request) -> Response:
-        name = request.path_params.get("page", "chain")
-        if name not in PAGES:
-            return JSONResponse({"error": f"no such page {name!r}"}, status_code=404)
-        return HTMLResponse(page_html(name))
 
-    async def plotly(request: Request) -> Response:
-        return FileResponse(plotly_js(), media_type="text/javascript")
+async def _page(request: Request) -> Response:
+    name = request.path_params.get("page", "chain")
+    if name not in PAGES:
+        return JSONResponse({"error": f"no such page {name!r}"}, status_code=404)
+    return HTMLResponse(page_html(name))
 
+
+async def _plotly(request: Request) -> Response:
+    return FileResponse(plotly_js(), media_type="text/javascript")
+
+
+def create_app(robots: list[Path] | None = None, warm: bool = True) -> Starlette:
+    """The application; ``robots``: robot files or folders of them for the frame and walking pages;
+    ``warm``: compile the default chain's answer in the background at start-up."""
+    h = _Handlers(robots or [])
     routes = [
         Route("/", lambda request: RedirectResponse("/chain")),
-        Route("/api/robots", robot_list),
-        Route("/api/frame/{command}", frame, methods=["POST"]),
-        Route("/api/jobs/walk", start_walk, methods=["POST"]),
-        Route("/api/jobs/speed-map", start_map, methods=["POST"]),
-        Route("/api/jobs/design-chain", start_design, methods=["POST"]),
-        Route("/api/jobs/design-gripper", start_gripper_design, methods=["POST"]),
-        Route("/api/jobs/{job}", job_state, methods=["GET", "DELETE"]),
-        Route("/api/sweep/open", open_sweep, methods=["POST"]),
-        Route("/api/results", result_list),
-        Route("/api/{command}", quick, methods=["POST"]),
-        Route("/vendor/plotly.min.js", plotly),
+        Route("/api/robots", h.robot_list),
+        Route("/api/frame/{command}", h.frame, methods=["POST"]),
+        Route("/api/jobs/walk", h.start_walk, methods=["POST"]),
+        Route("/api/jobs/speed-map", h.start_map, methods=["POST"]),
+        Route("/api/jobs/design-chain", h.start_design, methods=["POST"]),
+        Route("/api/jobs/design-gripper", h.start_gripper_design, methods=["POST"]),
+        Route("/api/jobs/{job}", h.job_state, methods=["GET", "DELETE"]),
+        Route("/api/sweep/open", h.open_sweep, methods=["POST"]),
+        Route("/api/results", h.result_list),
+        Route("/api/{command}", h.quick, methods=["POST"]),
+        Route("/vendor/plotly.min.js", _plotly),
         Route("/favicon.ico", lambda request: Response(status_code=204)),
         Mount("/static", StaticFiles(directory=STATIC)),
-        Route("/{page}", page),
+        Route("/{page}", _page),
     ]
     app = Starlette(routes=routes)
     if warm:
