@@ -7,6 +7,7 @@ true to scale, only the elastic part is magnified.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tempfile
@@ -183,6 +184,90 @@ def _finite(name: str, a: Any) -> np.ndarray:
     return arr
 
 
+@dataclasses.dataclass(frozen=True)
+class _View:
+    """The one view of a whole animation (metres; in the body's frame when following) and the figure's
+    size in inches that shows it with equal axes."""
+
+    x_lo: float
+    x_hi: float
+    y_bottom: float
+    y_hi: float
+    per_in: float  # metres per inch
+    ax_w: float
+    ax_h: float
+    fig_w: float
+    fig_h: float
+
+    @property
+    def width(self) -> float:
+        return self.x_hi - self.x_lo
+
+
+def _view(drawn: np.ndarray, ghost: np.ndarray, xy0: np.ndarray, shift: np.ndarray, ground_y: float) -> _View:
+    """Equal axes, the drawing area sized to the data; labels above, ticks below."""
+    rel_x = np.concatenate([drawn[:, :, 0], ghost[:, :, 0]], axis=1) - shift[:, None]
+    x_lo, x_hi = float(rel_x.min()), float(rel_x.max())
+    y_hi = float(max(drawn[:, :, 1].max(), ghost[:, :, 1].max()))
+    y_lo = float(min(drawn[:, :, 1].min(), ghost[:, :, 1].min(), ground_y))
+    span = max(x_hi - x_lo, y_hi - y_lo, float(np.max(np.ptp(xy0, axis=0))), 1e-6)
+    pad = 0.08 * span
+    x_lo, x_hi, y_hi = x_lo - pad, x_hi + pad, y_hi + pad
+    view_w = x_hi - x_lo
+    ax_w = _AX_WIDTH_IN
+    per_in = view_w / ax_w
+    body_h = (y_hi - min(y_lo, ground_y)) / per_in
+    if body_h + _BELOW_GROUND_IN > _MAX_AX_HEIGHT_IN:  # tall: narrow the figure instead
+        per_in = (y_hi - min(y_lo, ground_y)) / (_MAX_AX_HEIGHT_IN - _BELOW_GROUND_IN)
+        ax_w = view_w / per_in
+        body_h = _MAX_AX_HEIGHT_IN - _BELOW_GROUND_IN
+        if ax_w < _MIN_AX_WIDTH_IN:  # but not so narrow that the labels collide: widen the view
+            extra = (_MIN_AX_WIDTH_IN - ax_w) * per_in / 2
+            x_lo, x_hi, ax_w = x_lo - extra, x_hi + extra, _MIN_AX_WIDTH_IN
+    if body_h + _BELOW_GROUND_IN < _MIN_AX_HEIGHT_IN:  # flat: more sky
+        y_hi += (_MIN_AX_HEIGHT_IN - _BELOW_GROUND_IN - body_h) * per_in
+        body_h = _MIN_AX_HEIGHT_IN - _BELOW_GROUND_IN
+    ax_h = body_h + _BELOW_GROUND_IN
+    return _View(x_lo=x_lo, x_hi=x_hi, y_bottom=min(y_lo, ground_y) - _BELOW_GROUND_IN * per_in, y_hi=y_hi,
+                 per_in=per_in, ax_w=ax_w, ax_h=ax_h, fig_w=ax_w + 0.3, fig_h=ax_h + _TOP_BAND_IN + _BOTTOM_IN)
+
+
+def _ground(ax: Any, v: _View, shift: np.ndarray, ground_y: float) -> None:
+    """A line, a light band below it, ticks (and a few mm labels) fixed to the ground."""
+    reach_lo = v.x_lo + float(shift.min())  # everything any frame shows
+    reach_hi = v.x_hi + float(shift.max())
+    spacing = _tick_spacing(v.width, reach_hi - reach_lo)
+    k0, k1 = math.floor(reach_lo / spacing) - 1, math.ceil(reach_hi / spacing) + 1
+    ticks = np.arange(k0, k1 + 1) * spacing
+    ax.axhspan(v.y_bottom, ground_y, color="0.93", zorder=0, lw=0)
+    ax.axhline(ground_y, color="0.35", lw=1.2, zorder=1)
+    tick_len = _TICK_IN * v.per_in
+    ax.add_collection(
+        LineCollection([((x, ground_y), (x, ground_y - tick_len)) for x in ticks], colors="0.35", lw=0.8, zorder=1)
+    )
+    label_every = max(1, math.ceil(v.width / spacing / 7))
+    for k, x in zip(range(k0, k1 + 1), ticks, strict=True):
+        if k % label_every == 0:
+            ax.text(x, ground_y - 1.4 * tick_len, f"{x * 1e3:g}", ha="center", va="top", fontsize=7,
+                    color="0.45", clip_on=True)
+    ax.text(1.0, 0.0, "ground (mm)", transform=ax.transAxes, ha="right", va="bottom", fontsize=6.5, color="0.55")
+
+
+def _band(fig: Any, v: _View, magnify: float, title: str) -> tuple[Any, Any]:
+    """The labels in the band above the drawing; the time's and the travel's texts, which change."""
+    top = 1 - 0.06 / v.fig_h
+    left, right = 0.15 / v.fig_w, 1 - 0.15 / v.fig_w
+    line2 = top - 0.26 / v.fig_h
+    time_txt = fig.text(left, top, "", ha="left", va="top", fontsize=10, family="monospace")
+    fig.text(right, top, f"deformation \u00d7 {magnify:g}", ha="right", va="top", fontsize=9, color="0.3")
+    if title:
+        fig.text(0.5, top, title, ha="center", va="top", fontsize=10, weight="bold")
+    travel_txt = fig.text(left, line2, "", ha="left", va="top", fontsize=9, color="tab:red")
+    legend = "\u25cf contact  \u25cb flight" + ("   grey: undeformed" if magnify != 1.0 else "")
+    fig.text(right, line2, legend, ha="right", va="top", fontsize=8, color="0.4")
+    return time_txt, travel_txt
+
+
 def _animation(
     drawn: np.ndarray,
     ghost: np.ndarray,
@@ -201,67 +286,13 @@ def _animation(
 ) -> tuple[Any, FuncAnimation]:
     n_f = drawn.shape[0]
     shift = body_x if follow else np.zeros(n_f)
-
-    # One view size for the whole animation, in the body's frame when following.
-    rel_x = np.concatenate([drawn[:, :, 0], ghost[:, :, 0]], axis=1) - shift[:, None]
-    x_lo, x_hi = float(rel_x.min()), float(rel_x.max())
-    y_hi = float(max(drawn[:, :, 1].max(), ghost[:, :, 1].max()))
-    y_lo = float(min(drawn[:, :, 1].min(), ghost[:, :, 1].min(), ground_y))
-    span = max(x_hi - x_lo, y_hi - y_lo, float(np.max(np.ptp(xy0, axis=0))), 1e-6)
-    pad = 0.08 * span
-    x_lo, x_hi, y_hi = x_lo - pad, x_hi + pad, y_hi + pad
-    view_w = x_hi - x_lo
-
-    # Figure geometry: equal axes, the drawing area sized to the data; labels above, ticks below.
-    ax_w = _AX_WIDTH_IN
-    per_in = view_w / ax_w  # metres per inch
-    body_h = (y_hi - min(y_lo, ground_y)) / per_in
-    if body_h + _BELOW_GROUND_IN > _MAX_AX_HEIGHT_IN:  # tall: narrow the figure instead
-        per_in = (y_hi - min(y_lo, ground_y)) / (_MAX_AX_HEIGHT_IN - _BELOW_GROUND_IN)
-        ax_w = view_w / per_in
-        body_h = _MAX_AX_HEIGHT_IN - _BELOW_GROUND_IN
-        if ax_w < _MIN_AX_WIDTH_IN:  # but not so narrow that the labels collide: widen the view
-            extra = (_MIN_AX_WIDTH_IN - ax_w) * per_in / 2
-            x_lo, x_hi, ax_w = x_lo - extra, x_hi + extra, _MIN_AX_WIDTH_IN
-            view_w = x_hi - x_lo
-    if body_h + _BELOW_GROUND_IN < _MIN_AX_HEIGHT_IN:  # flat: more sky
-        y_hi += (_MIN_AX_HEIGHT_IN - _BELOW_GROUND_IN - body_h) * per_in
-        body_h = _MIN_AX_HEIGHT_IN - _BELOW_GROUND_IN
-    y_bottom = min(y_lo, ground_y) - _BELOW_GROUND_IN * per_in
-    ax_h = body_h + _BELOW_GROUND_IN
-    fig_w, fig_h = ax_w + 0.3, ax_h + _TOP_BAND_IN + _BOTTOM_IN
-    fig = plt.figure(figsize=(fig_w, fig_h), dpi=DPI)
-    ax = fig.add_axes((0.15 / fig_w, _BOTTOM_IN / fig_h, ax_w / fig_w, ax_h / fig_h))
+    v = _view(drawn, ghost, xy0, shift, ground_y)
+    fig = plt.figure(figsize=(v.fig_w, v.fig_h), dpi=DPI)
+    ax = fig.add_axes((0.15 / v.fig_w, _BOTTOM_IN / v.fig_h, v.ax_w / v.fig_w, v.ax_h / v.fig_h))
     ax.set_aspect("equal", adjustable="box")
     ax.set_axis_off()
-    ax.set_ylim(y_bottom, y_hi)
-
-    # Ground: a line, a light band below it, ticks (and a few mm labels) fixed to the ground.
-    reach_lo = x_lo + float(shift.min())  # everything any frame shows
-    reach_hi = x_hi + float(shift.max())
-    spacing = _tick_spacing(view_w, reach_hi - reach_lo)
-    k0, k1 = math.floor(reach_lo / spacing) - 1, math.ceil(reach_hi / spacing) + 1
-    ticks = np.arange(k0, k1 + 1) * spacing
-    ax.axhspan(y_bottom, ground_y, color="0.93", zorder=0, lw=0)
-    ax.axhline(ground_y, color="0.35", lw=1.2, zorder=1)
-    tick_len = _TICK_IN * per_in
-    ax.add_collection(
-        LineCollection([((x, ground_y), (x, ground_y - tick_len)) for x in ticks], colors="0.35", lw=0.8, zorder=1)
-    )
-    label_every = max(1, math.ceil(view_w / spacing / 7))
-    for k, x in zip(range(k0, k1 + 1), ticks, strict=True):
-        if k % label_every == 0:
-            ax.text(
-                x,
-                ground_y - 1.4 * tick_len,
-                f"{x * 1e3:g}",
-                ha="center",
-                va="top",
-                fontsize=7,
-                color="0.45",
-                clip_on=True,
-            )
-    ax.text(1.0, 0.0, "ground (mm)", transform=ax.transAxes, ha="right", va="bottom", fontsize=6.5, color="0.55")
+    ax.set_ylim(v.y_bottom, v.y_hi)
+    _ground(ax, v, shift, ground_y)
 
     # Travel trail on the ground: from the start to the body's current position.
     (trail,) = ax.plot([], [], color="tab:red", lw=3, alpha=0.6, solid_capstyle="butt", zorder=2)
@@ -272,18 +303,7 @@ def _animation(
     ax.add_collection(ghost_lines)
     ax.add_collection(members)
     foot_marks = [ax.plot([], [], "o", ms=8, mew=1.6, color="tab:blue", zorder=5)[0] for _ in feet]
-
-    # Labels in the band above the drawing.
-    top = 1 - 0.06 / fig_h
-    left, right = 0.15 / fig_w, 1 - 0.15 / fig_w
-    line2 = top - 0.26 / fig_h
-    time_txt = fig.text(left, top, "", ha="left", va="top", fontsize=10, family="monospace")
-    fig.text(right, top, f"deformation \u00d7 {magnify:g}", ha="right", va="top", fontsize=9, color="0.3")
-    if title:
-        fig.text(0.5, top, title, ha="center", va="top", fontsize=10, weight="bold")
-    travel_txt = fig.text(left, line2, "", ha="left", va="top", fontsize=9, color="tab:red")
-    legend = "\u25cf contact  \u25cb flight" + ("   grey: undeformed" if magnify != 1.0 else "")
-    fig.text(right, line2, legend, ha="right", va="top", fontsize=8, color="0.4")
+    time_txt, travel_txt = _band(fig, v, magnify, title)
 
     steps = np.diff(t)[np.diff(t) > 0]
     dt_ms = float(steps.min()) * 1e3 if steps.size else 1.0
@@ -292,31 +312,20 @@ def _animation(
     tr_dec = 3 if tr_scale < 10 else 2 if tr_scale < 100 else 1
     x_mid = float(xy0[:, 0].mean())
 
-    def segments(pos: np.ndarray) -> np.ndarray:
-        return pos[elements]  # (n_el, 2, 2)
-
     def draw(k: int) -> list[Any]:
-        members.set_segments(segments(drawn[k]))
-        ghost_lines.set_segments(segments(ghost[k]) if magnify != 1.0 else [])
+        members.set_segments(drawn[k][elements])  # (n_el, 2, 2)
+        ghost_lines.set_segments(ghost[k][elements] if magnify != 1.0 else [])
         for j, (node, mark) in enumerate(zip(feet, foot_marks, strict=True)):
             mark.set_data([drawn[k, node, 0]], [drawn[k, node, 1]])
             mark.set_markerfacecolor("tab:blue" if contact[k, j] else "white")
         trail.set_data([x_mid + body_x[0], x_mid + body_x[k]], [ground_y, ground_y])
-        ax.set_xlim(x_lo + shift[k], x_hi + shift[k])
+        ax.set_xlim(v.x_lo + shift[k], v.x_hi + shift[k])
         time_txt.set_text(f"t = {t[k] * 1e3:.{t_dec}f} ms")
         travel_txt.set_text(f"travel {travel[k] * 1e3:.{tr_dec}f} mm")
         return [members, ghost_lines, trail, time_txt, travel_txt, *foot_marks]
 
-    anim = FuncAnimation(
-        fig,
-        draw,
-        frames=n_f,
-        init_func=lambda: draw(0),
-        interval=1000 / fps,
-        blit=False,
-        repeat=False,
-        cache_frame_data=False,
-    )
+    anim = FuncAnimation(fig, draw, frames=n_f, init_func=lambda: draw(0), interval=1000 / fps, blit=False,
+                         repeat=False, cache_frame_data=False)
     return fig, anim
 
 
