@@ -307,14 +307,17 @@ def run(memo: Memo | None = None) -> list[Row]:
     """The rows; ``memo`` (softbot.studies.engines.memo) shares the studies with the report's bristle section."""
     memo = memo or Memo()
     c = computed(memo=memo)
+    imp = implied(memo)
+    return [*_frequency_rows(c, imp), *_static_rows(c, imp), *_speed_rows(c), *_stated_rows(c),
+            *walking_rows(memo)]
+
+
+def _frequency_rows(c: dict[str, Any], imp: dict[str, Any]) -> list[Row]:
+    """Castigliano's ratio, the identified FEM frequency, the two Rayleigh readings and the FEM's gap."""
     f_fem = float(c["modes"].frequencies_hz[0])
     rn, rp = c["rayleigh_normal"], c["rayleigh_printed"]
-    loc, sq = c["loc"], c["loc_square"]
     ident = c["identification"]
-    rf = c["rates"]["f"]
-    m_paper = paper_modal_mass_per_half()
-    imp = implied(memo)
-    rows = [
+    return [
         Row(
             "delta_F / delta_x (Castigliano, Appendix)",
             1.772,
@@ -370,6 +373,14 @@ def run(memo: Memo | None = None) -> list[Row]:
             f"normal reading; with Eq. 6 as printed the FEM is {100 * (f_fem - rp.frequency_hz) / rp.frequency_hz:.1f} "
             "% above the quotient",
         ),
+    ]
+
+
+def _static_rows(c: dict[str, Any], imp: dict[str, Any]) -> list[Row]:
+    """The drive force for a static 1 mm, the stiffness at D and the modal mass it implies."""
+    loc = c["loc"]
+    m_paper = paper_modal_mass_per_half()
+    return [
         Row(
             "drive force for a static 1 mm",
             0.25,
@@ -401,6 +412,14 @@ def run(memo: Memo | None = None) -> list[Row]:
             f"{c['stiffness_D']:.0f} N/m and the identified f1; L_BD = {1e3 * imp['modal_mass']['L_BD']:.1f} mm "
             f"would carry {1e3 * m_paper:.1f} g, at f1 = {imp['modal_mass']['f1']:.2f} Hz",
         ),
+    ]
+
+
+def _speed_rows(c: dict[str, Any]) -> list[Row]:
+    """The measured speed peak, frequency and speed (the rate-as-printed and square-wave variants noted)."""
+    loc, sq = c["loc"], c["loc_square"]
+    rf = c["rates"]["f"]
+    return [
         Row(
             "speed peak frequency, m = 0 (measured)",
             23.0,
@@ -423,6 +442,12 @@ def run(memo: Memo | None = None) -> list[Row]:
             f"Eq. 17 v = dx f, sine; square wave: {1e3 * sq.peak_speed_m_s:.1f} mm/s; rate = f: "
             f"{1e3 * rf['loc'].peak_speed_m_s:.1f} mm/s",
         ),
+    ]
+
+
+def _stated_rows(c: dict[str, Any]) -> list[Row]:
+    """The pretensioned FEM (not in the paper) and the stated masses per length."""
+    return [
         Row(
             "f_n FEM with the DEA pretension (axial K_G)",
             None,
@@ -460,6 +485,4 @@ def run(memo: Memo | None = None) -> list[Row]:
             True,
             "rho t x 75 mm: the inferred width of BD [I4]",
         ),
-        *walking_rows(memo),
     ]
-    return rows
