@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -31,10 +32,16 @@ from softbot.studies.papers.block_checks import report_numbers  # noqa: E402
 def run(out: Path) -> Section:
     sec = Section(title="Modular DEA building blocks (Atia et al. 2024)")
     nums = report_numbers()
-    table, t_table = nums.table, nums.table_seconds
-    write_table_csv(table, out / "blocks_table.csv")
+    write_table_csv(nums.table, out / "blocks_table.csv")
+    th0 = _lookup_table(sec, out, nums.table, nums.table_seconds)
+    _table1_ids(sec, out, nums.table)
+    _configurations(sec, out, nums.configurations)
+    _grasp(sec, out, nums.grasp, nums.gripper, th0)
+    return sec
 
-    # 1. look-up table at 0 V, no external load
+
+def _lookup_table(sec: Section, out: Path, table: Any, t_table: float) -> np.ndarray:
+    """The look-up table at 0 V, no external load; its initial angles (deg), by D, L and lambda1."""
     th0 = np.degrees(table.theta[:, 0, 0]).reshape(len(DESIGN_D), len(DESIGN_L), len(DESIGN_LAMBDA1))
     fig, axes = plt.subplots(1, len(DESIGN_D), figsize=(14, 3.4), sharey=True)
     for a, d, grid in zip(axes, DESIGN_D, th0, strict=True):
@@ -59,8 +66,11 @@ def run(out: Path) -> Section:
         "centroid offset h_c were identified from those two ends (docs/building_blocks.md). "
         "Full table: <a href='blocks_table.csv'>blocks_table.csv</a>."
     )
+    return th0
 
-    # 2. angle vs voltage of the Table 1 IDs at the five loads
+
+def _table1_ids(sec: Section, out: Path, table: Any) -> None:
+    """Angle against voltage of the Table 1 IDs at the five loads."""
     fig, axes = plt.subplots(3, 3, figsize=(12, 9), sharex=True)
     for a, id_ in zip(axes.ravel(), TABLE1_IDS, strict=True):
         i = id_ - 1
@@ -83,10 +93,12 @@ def run(out: Path) -> Section:
     plt.close(fig)
     sec.images.append(("blocks_table1.png", "Bending angle vs voltage for the D-optimal IDs at 1, 3, 6, 11, 21 g."))
 
-    # 3. the paper's configurations
+
+def _configurations(sec: Section, out: Path, configurations: Any) -> None:
+    """The paper's configurations: shapes and accumulated angle."""
     fig, axes = plt.subplots(2, 3, figsize=(13, 8))
     rows = []
-    for col, (ids, chain, sweeps) in enumerate(nums.configurations):
+    for col, (ids, chain, sweeps) in enumerate(configurations):
         for g, r in zip(PAPER_LOADS_G, sweeps, strict=True):
             tot = np.degrees(np.sum(r.theta, axis=1))
             axes[1, col].plot(VOLTAGES / 1e3, tot, label=f"{g:g} g")
@@ -111,8 +123,10 @@ def run(out: Path) -> Section:
     sec.images.append(("blocks_configurations.png", "The paper's configurations: shapes and accumulated angle."))
     sec.tables.append((["configuration", "load g", "total deg @ 0 kV", "total deg @ 2.8 kV", "all stable"], rows))
 
-    # 4. two-finger grasp of an 8 g object, fingers of two ID-36 blocks (studies/papers/gripper_check.py)
-    gv, gripper = nums.grasp, nums.gripper
+
+def _grasp(sec: Section, out: Path, gv: Any, gripper: Any, th0: np.ndarray) -> None:
+    """The two-finger grasp of an 8 g object, fingers of two ID-36 blocks (studies/papers/gripper_check.py),
+    and the stated facts it rests on beside the table's two ends."""
     res = gv.result
     plot_grasp(str(out / "blocks_grasp.png"), gripper, res)
     sec.images.append(("blocks_grasp.png", "Two fingers of two ID-36 blocks grasping an 8 g, 20 mm object."))
@@ -152,4 +166,3 @@ def run(out: Path) -> Section:
         ["  base tilt for which it holds", "-", ang, "default 45 deg", "gap re-placed at mid-stroke"],
     ]
     sec.tables.append((["stated fact", "paper", "softbot", "deviation", "status"], rng_rows))
-    return sec
