@@ -26,7 +26,6 @@ def run(out_dir: str | Path) -> Section:
     nums = report_numbers()
     c = nums.computed
     robot, ms = c["robot"], c["modes"]
-    ident, ro, rf = c["identification"], c["rates"]["omega"], c["rates"]["f"]
     plot_modes(str(out / "bristle_modes.png"), robot.model, ms, title="bristle robot, m = 0: frame FEM modes")
     contrib = nums.contributions
     plot_response(
@@ -59,63 +58,14 @@ def run(out_dir: str | Path) -> Section:
         ]
         for r in nums.rows
     ]
-    pads = []
-    for name in friction_names():
-        if "bristle_pad" not in name:
-            continue
-        e = dict(get_friction(name).extra)
-        pads.append(
-            [
-                name,
-                str(e.get("bristle_angle", "")),
-                str(e.get("pad_mass", "")),
-                str(e.get("anisotropy", "")),
-                "yes" if e.get("locomotion") else "no",
-            ]
-        )
+    pads = _pad_rows()
     modes_rows = [
         [str(m["mode"]), f"{m['frequency_hz']:.2f}", str(m["symmetry"]), f"{m['static_share']:+.3f}"]
         for m in contrib
     ]
     return Section(
         title="Resonant DEA bristle robot (Calabrese et al. 2019)",
-        paragraphs=[
-            html.escape(
-                "A 2-D frame model of the robot (examples/bristle_robot.toml; every choice and its evidence "
-                "in examples/bristle_robot.md). The one length no stated number fixes, L_BD, is identified "
-                f"from the paper's FEM frequency with softbot fit: L_BD = {1e3 * ident.fitted['L_BD']:.2f} ± "
-                f"{1e3 * ident.stderr['L_BD']:.3f} mm gives f1 = {ms.frequencies_hz[0]:.2f} Hz — an "
-                "identification, not a reproduction. Mode 1 is "
-                f"{ms.symmetry[0]}, mode 2 at {ms.frequencies_hz[1]:.2f} Hz is {ms.symmetry[1]}; the DEA's "
-                f"symmetric force pair puts {contrib[0]['static_share']:.1%} of the stroke into mode 1 and "
-                "nothing into the antisymmetric modes (the paper's Fig. 17 argument)."
-            ),
-            html.escape(
-                f"Stiffness at D: {c['stiffness_D']:.0f} N/m per end from the stated values alone, against the "
-                f"{PAPER_K_D:.0f} N/m the paper's 0.25 N for 1 mm implies; modal mass referred to D: "
-                f"{1e3 * c['modal_mass_half']:.1f} g per half against the paper's implied "
-                f"{1e3 * paper_modal_mass_per_half():.1f} g. Both 15 % low, so their ratio is the paper's."
-            ),
-            html.escape(
-                "Rayleigh's quotient with the paper's six sub-systems: with the normal component w.n (the "
-                f"reference reading) {c['rayleigh_normal'].frequency_hz:.2f} Hz, an upper bound of the FEM "
-                f"(EF strain energy {c['rayleigh_normal'].strain['EF']:.0f} >= Castigliano minimum "
-                f"{c['rayleigh_normal'].castigliano_min:.0f} J/m^2 per dx^2); with Eq. 6 as printed "
-                f"(w_y sin a - w_x cos a) {c['rayleigh_printed'].frequency_hz:.2f} Hz, no bound "
-                f"({c['rayleigh_printed'].strain['EF']:.0f} < {c['rayleigh_printed'].castigliano_min:.0f}). "
-                "The paper: 24.29 Hz."
-            ),
-            html.escape(
-                "Damping of the DEA (Eqs. 18-20): with the stretch rate read as omega = 2 pi f the DEA's loss "
-                f"factor is {ro['loss_factor_23hz']:.2f} at 23 Hz (the order of an acrylic elastomer's tan "
-                f"delta) and the speed peaks at {c['loc'].peak_freq_hz:.1f} Hz, "
-                f"{1e3 * c['loc'].peak_speed_m_s:.1f} mm/s (measured: 23 Hz, 47 mm/s). As printed (rate = f) "
-                f"the loss factor is {rf['loss_factor_23hz']:.1f}, the resonance is overdamped and the speed "
-                f"rises to {1e3 * rf['loc'].peak_speed_m_s:.1f} mm/s at the {rf['loc'].peak_freq_hz:.0f} Hz "
-                "end of the range."
-            ),
-        ]
-        + walk_paragraphs,
+        paragraphs=_model_paragraphs(c, contrib) + walk_paragraphs,
         images=[
             ("bristle_modes.png", "frame FEM mode shapes with their symmetry"),
             ("bristle_response.png", "stroke per cycle and speed v = δx f; dashed: modes, dotted: Rayleigh"),
@@ -136,6 +86,66 @@ def run(out_dir: str | Path) -> Section:
         ],
     )
 
+
+
+def _model_paragraphs(c: dict[str, Any], contrib: list[dict[str, Any]]) -> list[str]:
+    """The identified model, its stiffness and modal mass, Rayleigh's two readings and the DEA's damping."""
+    ms, ident, ro, rf = c["modes"], c["identification"], c["rates"]["omega"], c["rates"]["f"]
+    return [
+        html.escape(
+            "A 2-D frame model of the robot (examples/bristle_robot.toml; every choice and its evidence "
+            "in examples/bristle_robot.md). The one length no stated number fixes, L_BD, is identified "
+            f"from the paper's FEM frequency with softbot fit: L_BD = {1e3 * ident.fitted['L_BD']:.2f} ± "
+            f"{1e3 * ident.stderr['L_BD']:.3f} mm gives f1 = {ms.frequencies_hz[0]:.2f} Hz — an "
+            "identification, not a reproduction. Mode 1 is "
+            f"{ms.symmetry[0]}, mode 2 at {ms.frequencies_hz[1]:.2f} Hz is {ms.symmetry[1]}; the DEA's "
+            f"symmetric force pair puts {contrib[0]['static_share']:.1%} of the stroke into mode 1 and "
+            "nothing into the antisymmetric modes (the paper's Fig. 17 argument)."
+        ),
+        html.escape(
+            f"Stiffness at D: {c['stiffness_D']:.0f} N/m per end from the stated values alone, against the "
+            f"{PAPER_K_D:.0f} N/m the paper's 0.25 N for 1 mm implies; modal mass referred to D: "
+            f"{1e3 * c['modal_mass_half']:.1f} g per half against the paper's implied "
+            f"{1e3 * paper_modal_mass_per_half():.1f} g. Both 15 % low, so their ratio is the paper's."
+        ),
+        html.escape(
+            "Rayleigh's quotient with the paper's six sub-systems: with the normal component w.n (the "
+            f"reference reading) {c['rayleigh_normal'].frequency_hz:.2f} Hz, an upper bound of the FEM "
+            f"(EF strain energy {c['rayleigh_normal'].strain['EF']:.0f} >= Castigliano minimum "
+            f"{c['rayleigh_normal'].castigliano_min:.0f} J/m^2 per dx^2); with Eq. 6 as printed "
+            f"(w_y sin a - w_x cos a) {c['rayleigh_printed'].frequency_hz:.2f} Hz, no bound "
+            f"({c['rayleigh_printed'].strain['EF']:.0f} < {c['rayleigh_printed'].castigliano_min:.0f}). "
+            "The paper: 24.29 Hz."
+        ),
+        html.escape(
+            "Damping of the DEA (Eqs. 18-20): with the stretch rate read as omega = 2 pi f the DEA's loss "
+            f"factor is {ro['loss_factor_23hz']:.2f} at 23 Hz (the order of an acrylic elastomer's tan "
+            f"delta) and the speed peaks at {c['loc'].peak_freq_hz:.1f} Hz, "
+            f"{1e3 * c['loc'].peak_speed_m_s:.1f} mm/s (measured: 23 Hz, 47 mm/s). As printed (rate = f) "
+            f"the loss factor is {rf['loss_factor_23hz']:.1f}, the resonance is overdamped and the speed "
+            f"rises to {1e3 * rf['loc'].peak_speed_m_s:.1f} mm/s at the {rf['loc'].peak_freq_hz:.0f} Hz "
+            "end of the range."
+        ),
+    ]
+
+
+def _pad_rows() -> list[list[str]]:
+    """The bristle pads of the friction data, as stated."""
+    pads = []
+    for name in friction_names():
+        if "bristle_pad" not in name:
+            continue
+        e = dict(get_friction(name).extra)
+        pads.append(
+            [
+                name,
+                str(e.get("bristle_angle", "")),
+                str(e.get("pad_mass", "")),
+                str(e.get("anisotropy", "")),
+                "yes" if e.get("locomotion") else "no",
+            ]
+        )
+    return pads
 
 def _walking(out: Path, c: dict[str, Any], w: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The walking engine's speed curves (softbot.studies.papers.bristle_walk) beside Eq. 17's δx f."""
