@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
+from typing import Any
 
 from softbot.analyses import gait
 from softbot.interfaces.report.section import Section
@@ -14,13 +15,7 @@ from softbot.studies.papers.reproduce import piezo_crawler as rep
 
 
 def run(out_dir: Path) -> Section:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from softbot.interfaces.animate import gait_gif
-    from softbot.interfaces.files import atomic_savefig
     from softbot.interfaces.plots_walk import plot_speed_frequency
 
     out = Path(out_dir)
@@ -50,42 +45,11 @@ def run(out_dir: Path) -> Section:
                          marks=[(240.0, "paper: 240 Hz")])
     sec.images.append(("crawler_speed_frequency.png", "Speed versus drive frequency (walking engine)"))
 
-    fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 4))
-    for jj, ang in enumerate(cs.ANGLES_DEG):
-        a0.plot(cs.LEGS_MM, 1e3 * legs["speed"][:, jj], "o-", label=f"{ang} deg")
-    a0.set_xlabel("leg length [mm]")
-    a0.set_ylabel("speed at the design's own peak, 120 V [mm/s]")
-    a0.legend(title="leg angle", fontsize=8)
-    a0.grid(alpha=0.3)
-    for jj, ang in enumerate(cs.ANGLES_DEG):
-        a1.plot(cs.LEGS_MM, legs["peak_freq"][:, jj], "o-", label=f"speed peak, {ang} deg")
-        a1.plot(cs.LEGS_MM, legs["held_working_hz"][:, jj], "x:", color=a1.lines[-1].get_color())
-    a1.axhline(240.0, color="grey", ls=":")
-    a1.set_xlabel("leg length [mm]")
-    a1.set_ylabel("frequency [Hz] (x: first symmetric mode, feet held)")
-    a1.legend(fontsize=7)
-    a1.grid(alpha=0.3)
-    fig.tight_layout()
-    atomic_savefig(fig, out / "crawler_legs.png")
-    plt.close(fig)
+    _legs_plot(out, legs)
     sec.images.append(("crawler_legs.png",
                        "Leg length and angle, each design at its own speed peak (cf. Figs. 6, 7, 10)"))
 
-    vs = nums.voltage
-    fig, ax = plt.subplots(figsize=(6.5, 4))
-    ax.plot(vs["volts"], 1e3 * vs["speed"], "o-", ms=3, label="speed")
-    jump = vs["jumping"]
-    ax.plot(vs["volts"][jump], 1e3 * vs["speed"][jump], "r^", label="jumping")
-    ax2 = ax.twinx()
-    ax2.plot(vs["volts"], vs["flight"], "k:", label="foot flight fraction")
-    ax2.set_ylabel("flight fraction of a foot")
-    ax.axvline(robot.patch["coercive_field"] * robot.patch["thickness"] if robot.patch else 0.0, color="grey", ls="--")
-    ax.set_xlabel("voltage amplitude [V] (dashed: coercive field reached)")
-    ax.set_ylabel("speed at 240 Hz [mm/s]")
-    ax.legend(fontsize=8, loc="upper left")
-    ax.grid(alpha=0.3)
-    atomic_savefig(fig, out / "crawler_voltage.png")
-    plt.close(fig)
+    _voltage_plot(out, nums.voltage, robot)
     sec.images.append(("crawler_voltage.png", "Speed versus voltage at 240 Hz (cf. Fig. 8)"))
 
     g = nums.gait_240
@@ -119,6 +83,61 @@ def run(out_dir: Path) -> Section:
     ))
     return sec
 
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _legs_plot(out: Path, legs: dict[str, Any]) -> None:
+    """Leg length and angle, each design at its own speed peak, and the peak's frequency."""
+    from softbot.interfaces.files import atomic_savefig
+
+    plt = _pyplot()
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 4))
+    for jj, ang in enumerate(cs.ANGLES_DEG):
+        a0.plot(cs.LEGS_MM, 1e3 * legs["speed"][:, jj], "o-", label=f"{ang} deg")
+    a0.set_xlabel("leg length [mm]")
+    a0.set_ylabel("speed at the design's own peak, 120 V [mm/s]")
+    a0.legend(title="leg angle", fontsize=8)
+    a0.grid(alpha=0.3)
+    for jj, ang in enumerate(cs.ANGLES_DEG):
+        a1.plot(cs.LEGS_MM, legs["peak_freq"][:, jj], "o-", label=f"speed peak, {ang} deg")
+        a1.plot(cs.LEGS_MM, legs["held_working_hz"][:, jj], "x:", color=a1.lines[-1].get_color())
+    a1.axhline(240.0, color="grey", ls=":")
+    a1.set_xlabel("leg length [mm]")
+    a1.set_ylabel("frequency [Hz] (x: first symmetric mode, feet held)")
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    fig.tight_layout()
+    atomic_savefig(fig, out / "crawler_legs.png")
+    plt.close(fig)
+
+
+def _voltage_plot(out: Path, vs: dict[str, Any], robot: Any) -> None:
+    """Speed, jumping and the feet's flight against the voltage at 240 Hz."""
+    from softbot.interfaces.files import atomic_savefig
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.plot(vs["volts"], 1e3 * vs["speed"], "o-", ms=3, label="speed")
+    jump = vs["jumping"]
+    ax.plot(vs["volts"][jump], 1e3 * vs["speed"][jump], "r^", label="jumping")
+    ax2 = ax.twinx()
+    ax2.plot(vs["volts"], vs["flight"], "k:", label="foot flight fraction")
+    ax2.set_ylabel("flight fraction of a foot")
+    ax.axvline(robot.patch["coercive_field"] * robot.patch["thickness"] if robot.patch else 0.0, color="grey", ls="--")
+    ax.set_xlabel("voltage amplitude [V] (dashed: coercive field reached)")
+    ax.set_ylabel("speed at 240 Hz [mm/s]")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    atomic_savefig(fig, out / "crawler_voltage.png")
+    plt.close(fig)
 
 def _f(v: object) -> str:
     if v is None:
