@@ -220,21 +220,8 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
     """``memo``: where the model evaluations are looked up and kept (``Memo``; default one in memory)."""
     from scipy.optimize import least_squares
 
-    if not free:
-        raise InputError("--free", "name at least one parameter")
-    if not targets:
-        raise InputError("--target", "give at least one target")
-    if jacobian not in ("fd", "implicit"):
-        raise InputError("--jacobian", f"{jacobian!r}; use fd or implicit")
-    params = [parameter(doc, n) for n in free]
-    if len({p.path for p in params}) != len(params):
-        raise InputError("--free", "the same field is named twice")
-    for p in params:
-        if p.value == 0:
-            raise InputError(f"--free {p.name}", "starts at 0; fitting is relative to the start value")
+    params = _parameters(doc, free, targets, jacobian)
     names = [t.name for t in targets]
-    if len(set(names)) != len(names):
-        raise InputError("--target", "the same output is targeted twice")
     tv = np.array([t.value for t in targets])
     ts = np.array([t.sigma for t in targets])
     p0 = np.array([p.value for p in params])
@@ -297,26 +284,73 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
     y = outputs(x)
     Jl = memo.get("jacobian", every, p, lambda: jac_fn(doc, params, p, names)) / ts[:, None]  # weighted, per ln p
     ident = identifiability(Jl, free)
-    # covariance of ln p from the identifiable subspace; parameters touching the null space: inf
-    _, s, Vt = np.linalg.svd(Jl, full_matrices=True)
-    r = ident["rank"]
-    cov = (Vt[:r].T / s[:r] ** 2) @ Vt[:r] if r else np.zeros((len(p), len(p)))
-    m, n = len(names), len(p)
-    y_fit = outputs(x)
-    rr = (np.array([y_fit[n] for n in names]) - tv) / ts
-    scale = 1.0
-    if m > n:
-        scale = max(1.0, float(rr @ rr) / (m - n))
-    se_ln = np.sqrt(np.maximum(np.diag(cov), 0.0) * scale)
-    stderr = {}
-    for j, nm in enumerate(free):
-        stderr[nm] = float(abs(p[j]) * se_ln[j]) if ident["parameters"][nm] else math.inf
+    stderr = _standard_errors(Jl, ident, (np.array([y[n] for n in names]) - tv) / ts, p, free)
     residuals = {
         t.name: {"target": t.value, "sigma": t.sigma, "model": y[t.name], "residual": y[t.name] - t.value,
                  "normalised": (y[t.name] - t.value) / t.sigma}
         for t in targets
     }
-    ok = success
+    flags, at_bound, unreached = _fit_flags(ident, free, idx, x, p, p0, targets, residuals)
+    if unreached:  # identifiability is local to a solution; a point that misses a target is none
+        ident = {**ident, "all": False, "reached": False,
+                 "parameters": {nm: False for nm in ident["parameters"]}}
+        stderr = {nm: math.inf for nm in stderr}
+    else:
+        ident = {**ident, "reached": True}
+    if at_bound:
+        message += "; stopped at the edge of the search range"
+    if unreached:
+        message += f"; {len(unreached)} target(s) not reached"
+    return FitResult(
+        names=list(free), paths=[pp.path for pp in params], units=[pp.unit for pp in params],
+        start={nm: float(v) for nm, v in zip(free, p0, strict=True)},
+        fitted={nm: float(v) for nm, v in zip(free, p, strict=True)},
+        stderr=stderr, residuals=residuals, identifiable=ident,
+        jacobian=("implicit (eigenvalue / adjoint derivatives on the assembly; other outputs: central "
+                  "differences)" if jacobian == "implicit" else "central finite differences"),
+        converged=success, message=message, nfev=count[0], outputs=dict(y), flags=flags,
+    )
+
+
+def _parameters(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target], jacobian: str) -> list[Any]:
+    """The free parameters, each once and not starting at 0; the targets, each once; the Jacobian's name."""
+    if not free:
+        raise InputError("--free", "name at least one parameter")
+    if not targets:
+        raise InputError("--target", "give at least one target")
+    if jacobian not in ("fd", "implicit"):
+        raise InputError("--jacobian", f"{jacobian!r}; use fd or implicit")
+    params = [parameter(doc, n) for n in free]
+    if len({p.path for p in params}) != len(params):
+        raise InputError("--free", "the same field is named twice")
+    for p in params:
+        if p.value == 0:
+            raise InputError(f"--free {p.name}", "starts at 0; fitting is relative to the start value")
+    names = [t.name for t in targets]
+    if len(set(names)) != len(names):
+        raise InputError("--target", "the same output is targeted twice")
+    return params
+
+
+def _standard_errors(Jl: np.ndarray, ident: dict[str, Any], rr: np.ndarray, p: np.ndarray,
+                     free: Sequence[str]) -> dict[str, float]:
+    """Each parameter's standard error from the covariance of ln p on the identifiable subspace of the weighted
+    Jacobian ``Jl`` (per ln p), scaled by the residuals ``rr`` where there are more targets than parameters;
+    a parameter touching the null space: inf."""
+    _, s, Vt = np.linalg.svd(Jl, full_matrices=True)
+    r = ident["rank"]
+    cov = (Vt[:r].T / s[:r] ** 2) @ Vt[:r] if r else np.zeros((len(p), len(p)))
+    m, n = len(rr), len(p)
+    scale = max(1.0, float(rr @ rr) / (m - n)) if m > n else 1.0
+    se_ln = np.sqrt(np.maximum(np.diag(cov), 0.0) * scale)
+    return {nm: float(abs(p[j]) * se_ln[j]) if ident["parameters"][nm] else math.inf for j, nm in enumerate(free)}
+
+
+def _fit_flags(ident: dict[str, Any], free: Sequence[str], idx: np.ndarray, x: np.ndarray, p: np.ndarray,
+               p0: np.ndarray, targets: Sequence[Target],
+               residuals: dict[str, dict[str, float]]) -> tuple[tuple[Flag, ...], bool, list[Target]]:
+    """The fit's flags (not identifiable, a parameter at its box, a target unreached), whether a parameter
+    ended at its box, and the targets not reached."""
     flags: tuple[Flag, ...] = ()
     if not ident["all"]:
         flags = (Flag("not_identifiable", float(ident["rank"]), float(len(free)),
@@ -338,22 +372,4 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
                        f"the fit misses {t.name} by {abs(rr_['normalised']):.3g} sigma (model {rr_['model']:.6g}, "
                        f"target {t.value:.6g} +- {t.sigma:.3g}): the free parameters cannot reach it within their "
                        "search range; nothing fitted here is identified by it"),)
-    if unreached:  # identifiability is local to a solution; a point that misses a target is none
-        ident = {**ident, "all": False, "reached": False,
-                 "parameters": {nm: False for nm in ident["parameters"]}}
-        stderr = {nm: math.inf for nm in stderr}
-    else:
-        ident = {**ident, "reached": True}
-    if at_bound:
-        message += "; stopped at the edge of the search range"
-    if unreached:
-        message += f"; {len(unreached)} target(s) not reached"
-    return FitResult(
-        names=list(free), paths=[pp.path for pp in params], units=[pp.unit for pp in params],
-        start={nm: float(v) for nm, v in zip(free, p0, strict=True)},
-        fitted={nm: float(v) for nm, v in zip(free, p, strict=True)},
-        stderr=stderr, residuals=residuals, identifiable=ident,
-        jacobian=("implicit (eigenvalue / adjoint derivatives on the assembly; other outputs: central "
-                  "differences)" if jacobian == "implicit" else "central finite differences"),
-        converged=ok, message=message, nfev=count[0], outputs=dict(y), flags=flags,
-    )
+    return flags, at_bound, unreached
