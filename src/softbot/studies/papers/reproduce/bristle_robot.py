@@ -194,7 +194,7 @@ def _judged(flags: dict[str, float], ok: bool) -> tuple[str, bool | None]:
 def walking_rows(memo: Memo | None = None) -> list[Row]:
     """The walking engine's rows (softbot.studies.papers.bristle_walk.computed), each with its runs' validity."""
     w = bw.computed(memo)
-    on, si, rs, rv, ed = w["onoff"], w["sine"], w["resin"], w["reversed"], w["pad_edges"]
+    on, si, ed = w["onoff"], w["sine"], w["pad_edges"]
     lay = w["layout"]
     sens = w["sensitivity"]
     k23 = int(np.argmin(np.abs(on["freq_hz"] - 23.0)))
@@ -202,17 +202,14 @@ def walking_rows(memo: Memo | None = None) -> list[Row]:
     modes_on_pads = w["modes"]
     f_pads = modes_on_pads[bw.ON_PADS]
     f_flat = modes_on_pads[bw.FLAT_PADS]
-    share = np.abs(rs["speed_m_s"]) / np.maximum(np.abs(on["speed_m_s"]), 1e-12)
     sens_txt = ", ".join(f"{r:g}: {abs(1e3 * v) if abs(v) < 5e-5 else 1e3 * v:.1f}"
                          for r, v in zip(sens["ratio"], sens["speed_m_s"][:, j23], strict=True))
-    back = rv["freq_hz"][rv["speed_m_s"] > 0]
-    pp, pl = w["pad_position"], w["payload"]
+    pp = w["pad_position"]
     i0 = int(np.argmin(np.abs(pp["pad_offset_m"])))
     far = int(np.argmin(pp["pad_offset_m"]))
     ipk = int(np.argmax(on["speed_m_s"]))
     t_f, ok_f = _judged(on["peak_flags"], abs(on["peak_freq_hz"] - 23.0) <= 2.0 and not on["peak_at_edge"])
     t_v, ok_v = _judged(on["peak_flags"], 0.5 <= on["peak_speed_m_s"] / 0.047 <= 2.0)
-    t_r, ok_r = _judged(rs["flags"], bool(np.all(share < 0.2)))
     return [
         Row(
             "layout: on-pads fundamental, m = 0 (identification: = rollers at D)",
@@ -262,6 +259,17 @@ def walking_rows(memo: Memo | None = None) -> list[Row]:
             f"{1e3 * pp['peak_speed_m_s'][far]:.1f} mm/s. Speed at 23 Hz [mm/s] vs mu_b/mu_f (mu_b = 0.90 held): "
             f"{sens_txt}",
         ),
+        *_pad_variant_rows(w),
+    ]
+
+
+def _pad_variant_rows(w: dict[str, Any]) -> list[Row]:
+    """The walking rows of the robot carrying 9 g, on resin pads and on reversed pads."""
+    on, rs, rv, pl = w["onoff"], w["resin"], w["reversed"], w["payload"]
+    share = np.abs(rs["speed_m_s"]) / np.maximum(np.abs(on["speed_m_s"]), 1e-12)
+    back = rv["freq_hz"][rv["speed_m_s"] > 0]
+    t_r, ok_r = _judged(rs["flags"], bool(np.all(share < 0.2)))
+    return [
         Row(
             "walking: on-pads fundamental and speed peak at m = 9 g",
             None,
