@@ -291,7 +291,26 @@ def builder_from_doc(doc: dict[str, Any]) -> tuple[FrameBuilder, FrameSpec, Quan
         if sec_spec.bonded_patch is not None:
             sections[n] = section_patch_override(n, sections[n], sec_spec, doc, q)
 
-    # nodes and curves refer to each other (a curve starts at a node, a node sits on a curve)
+    _nodes_and_curves(fb, spec, q)
+    _members(fb, spec, sections, q)
+    _springs(fb, spec, q)
+    for i, ms in enumerate(spec.masses):
+        m_ = q(ms.m, "mass", f"masses[{i}].m")
+        J = q(ms.inertia, "inertia", f"masses[{i}].inertia", 0.0)
+        validity.FRAME.check({"mass": m_}, {"mass": f"masses[{i}].m"})
+        if J < 0:
+            raise InputError(f"masses[{i}].inertia", f"must not be negative, got {J:g} kg m^2")
+        fb.mass(ms.node, m_, J)
+    for sup in spec.supports:
+        fb.support(sup.node, *sup.fix)
+    if spec.symmetry is not None:
+        fb.symmetry(q(spec.symmetry.x, "length", "symmetry.x"), spec.symmetry.impose)
+    return fb, spec, q
+
+
+def _nodes_and_curves(fb: FrameBuilder, spec: FrameSpec, q: Quantities) -> None:
+    """The nodes and curves, in the order their references allow (a curve starts at a node, a node sits on a
+    curve), or the first reference that cannot be met."""
     pending = dict(spec.nodes)
     curves_left = dict(spec.curves)
     progress = True
@@ -323,6 +342,9 @@ def builder_from_doc(doc: dict[str, Any]) -> tuple[FrameBuilder, FrameSpec, Quan
             f"nodes.{name}", f"refers to {ref!r}, which is not a node or curve (or the references loop)"
         )
 
+
+def _members(fb: FrameBuilder, spec: FrameSpec, sections: dict[str, Any], q: Quantities) -> None:
+    """The beams (of the named sections) and rigid members."""
     for i, m in enumerate(spec.members):
         where = f"members[{i}]"
         if m.rigid:
@@ -344,6 +366,10 @@ def builder_from_doc(doc: dict[str, Any]) -> tuple[FrameBuilder, FrameSpec, Quan
             rotary_inertia=m.rotary_inertia,
             name=m.name or f"{m.from_}-{m.to}",
         )
+
+
+def _springs(fb: FrameBuilder, spec: FrameSpec, q: Quantities) -> None:
+    """The springs between two nodes or from a node to ground, with their damping and mass."""
     for i, s in enumerate(spec.springs):
         where = f"springs[{i}]"
         if (s.between is None) == (s.node is None):
@@ -363,18 +389,6 @@ def builder_from_doc(doc: dict[str, Any]) -> tuple[FrameBuilder, FrameSpec, Quan
             mass_model=s.mass_model,
             name=s.name or where,
         )
-    for i, ms in enumerate(spec.masses):
-        m_ = q(ms.m, "mass", f"masses[{i}].m")
-        J = q(ms.inertia, "inertia", f"masses[{i}].inertia", 0.0)
-        validity.FRAME.check({"mass": m_}, {"mass": f"masses[{i}].m"})
-        if J < 0:
-            raise InputError(f"masses[{i}].inertia", f"must not be negative, got {J:g} kg m^2")
-        fb.mass(ms.node, m_, J)
-    for sup in spec.supports:
-        fb.support(sup.node, *sup.fix)
-    if spec.symmetry is not None:
-        fb.symmetry(q(spec.symmetry.x, "length", "symmetry.x"), spec.symmetry.impose)
-    return fb, spec, q
 
 
 def build_from_doc(doc: dict[str, Any]) -> FrameModel:
