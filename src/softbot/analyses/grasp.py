@@ -137,7 +137,6 @@ def grasp(g: Gripper, voltages: np.ndarray) -> GraspResult:
     contact = np.zeros(K, dtype=bool)
     fn = np.zeros(K)
     ft = np.zeros(K)
-    touch_v: float | None = None
     converged = bool(path.valid[0])
     separated = False
     k_touch = next((k for k in range(K) if path.valid[k] and gaps[k] <= 0), None)
@@ -148,30 +147,10 @@ def grasp(g: Gripper, voltages: np.ndarray) -> GraspResult:
             tips[k] = np.asarray(tip_fn(jnp.asarray(path.x[k])))
         else:
             converged = False
-    if k_touch is not None and k_touch == 0:
-        touch_v = float(voltages[0])
-        th_touch = path.x[0]
-    elif k_touch is not None:
-
-        def local(x: Array, v: float) -> Any:
-            return jit_minimize(FINGER_ENERGY, x, (jnp.asarray(v, dtype=float), g.finger), LocalNewton())
-
-        lo, hi, th_lo = float(voltages[k_touch - 1]), float(voltages[k_touch]), path.x[k_touch - 1]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            r = local(jnp.asarray(th_lo), mid)
-            if not bool(r.converged):
-                hi = mid
-                continue
-            if float(tip_fn(r.x)[0]) - g.object_half_width > 0:
-                lo, th_lo = mid, np.asarray(r.x)
-            else:
-                hi = mid
-            if hi - lo < 1e-9 * hi:
-                break
-        touch_v, th_touch = lo, th_lo
+    touch_v, th_touch = (None, None) if k_touch is None else _touch(g, voltages, path.x, k_touch, tip_fn)
     f_req = required_force(g)
     if k_touch is not None and touch_v is not None:
+        assert th_touch is not None
         pc = np.array(tip_fn(jnp.asarray(th_touch)))
         pc[0] = g.object_half_width  # the face itself
         solve = _kkt_solver(g)
@@ -205,6 +184,31 @@ def grasp(g: Gripper, voltages: np.ndarray) -> GraspResult:
         converged=converged,
         method="path following to contact; sticking-contact KKT Newton (multiplier = contact force)",
     )
+
+
+def _touch(g: Gripper, voltages: np.ndarray, xs: np.ndarray, k_touch: int, tip_fn: Any) -> tuple[float, np.ndarray]:
+    """The voltage and angles at which the fingertip reaches the face: bisected between the path's last free
+    voltage and the first past the face (``k_touch``), each point a local solve from the free side."""
+    if k_touch == 0:
+        return float(voltages[0]), xs[0]
+
+    def local(x: Array, v: float) -> Any:
+        return jit_minimize(FINGER_ENERGY, x, (jnp.asarray(v, dtype=float), g.finger), LocalNewton())
+
+    lo, hi, th_lo = float(voltages[k_touch - 1]), float(voltages[k_touch]), xs[k_touch - 1]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        r = local(jnp.asarray(th_lo), mid)
+        if not bool(r.converged):
+            hi = mid
+            continue
+        if float(tip_fn(r.x)[0]) - g.object_half_width > 0:
+            lo, th_lo = mid, np.asarray(r.x)
+        else:
+            hi = mid
+        if hi - lo < 1e-9 * hi:
+            break
+    return lo, th_lo
 
 
 def auto_base_x(finger: ch.Chain, beta: float, v_max: float, half_width: float) -> float:
