@@ -158,14 +158,7 @@ def design_gripper(
     index = np.array(list(itertools.product(range(len(ids)), repeat=m)), dtype=np.int64)
     half = object_width / 2
     v_top = float(voltages[-1])
-    ranked: list[tuple[float, tuple[int, ...], float]] = []
-    for beta in base_angles:
-        x0, x1, comp = _force_estimate(table, index, beta, v_top, half)
-        stroke = x0 - x1  # the tip moves toward the object (−X for the right-hand finger) as voltage rises
-        est = np.where((stroke > 0) & np.isfinite(comp) & (comp > 0), 0.5 * stroke / np.maximum(comp, 1e-300), -np.inf)
-        for k in np.flatnonzero(np.isfinite(est)):
-            ranked.append((float(est[k]), tuple(ids[i] for i in index[k]), beta))
-    ranked.sort(key=lambda r: -r[0])
+    ranked = _screened(table, index, ids, base_angles, v_top, half)
     n_verify = verify if verify is not None else max(3 * top_k, 6)
     found: list[GripperDesign] = []
     rejected: list[str] = []
@@ -209,15 +202,35 @@ def design_gripper(
                                            touch_voltage=rv.touch_voltage, converged=rv.converged, flags=flags))
     found.sort(key=lambda d: (d.voltage, -d.margin))
     kept = tuple(found[:top_k])
-    from softbot import validity
-
-    worst: dict[str, Flag] = {f.name: f for f in validity.BLOCKS.check({"friction": friction})}
-    # each kind once, at its worst over the reported designs
-    for d in kept:
-        for f in d.flags:
-            if f.name not in worst or abs(f.value - f.limit) > abs(worst[f.name].value - worst[f.name].limit):
-                worst[f.name] = f
+    worst = _worst_flags(kept, friction)
     return GripperDesignResult(object_mass=object_mass, object_width=object_width, friction=friction, safety=safety,
                                designs=kept, screened=len(index) * len(base_angles), verified=verified,
                                rejected=tuple(rejected), seconds=time.perf_counter() - t0,
                                flags=tuple(worst.values()))
+
+
+def _screened(table: Any, index: np.ndarray, ids: list[int], base_angles: list[float], v_top: float,
+              half: float) -> list[tuple[float, tuple[int, ...], float]]:
+    """Every (blocks, base angle) whose estimated force is finite, by that estimate, largest first:
+    (estimate, IDs, base angle)."""
+    ranked: list[tuple[float, tuple[int, ...], float]] = []
+    for beta in base_angles:
+        x0, x1, comp = _force_estimate(table, index, beta, v_top, half)
+        stroke = x0 - x1  # the tip moves toward the object (−X for the right-hand finger) as voltage rises
+        est = np.where((stroke > 0) & np.isfinite(comp) & (comp > 0), 0.5 * stroke / np.maximum(comp, 1e-300), -np.inf)
+        for k in np.flatnonzero(np.isfinite(est)):
+            ranked.append((float(est[k]), tuple(ids[i] for i in index[k]), beta))
+    ranked.sort(key=lambda r: -r[0])
+    return ranked
+
+
+def _worst_flags(kept: tuple[GripperDesign, ...], friction: float) -> dict[str, Flag]:
+    """The friction's envelope flag and each kind of the reported designs' flags once, at its worst."""
+    from softbot import validity
+
+    worst: dict[str, Flag] = {f.name: f for f in validity.BLOCKS.check({"friction": friction})}
+    for d in kept:
+        for f in d.flags:
+            if f.name not in worst or abs(f.value - f.limit) > abs(worst[f.name].value - worst[f.name].limit):
+                worst[f.name] = f
+    return worst
