@@ -112,6 +112,19 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
         f"10 vs {g240.measured_cycles} cycles {g240.cycle_sensitivity:.1%}",
         [g240], 1e3 * g240.speed_sem,
     ))
+    rows += _voltage_rows(L, a, body, memo)
+    rows.append(Row(
+        "the paper's speed as a step per cycle (178.68 mm/s / 240 Hz)", PAPER_STEP, PAPER_SPEED / 240.0 * 1e3, "um",
+        "consistency", False,
+        "unreconciled, not proven contradictory: 178.68 mm/s at 240 Hz is 744.5 um per cycle, 12.4x the 60 um the "
+        "paper calls its resolution (the smallest step) and Fig. 9's 59.73 um mean step, whose drive is not stated",
+    ))
+    return rows
+
+
+def _voltage_rows(L: int, a: int, body: str, memo: Memo) -> list[Row]:
+    """The prototype's voltage study at 240 Hz: the threshold, the fastest walk's voltage and Fig. 9's step."""
+    rows: list[Row] = []
     vs = cs.voltage_study(L, a, 240.0, body, memo)
     volts, speed, jump, steps = vs["volts"], 1e3 * vs["speed"], vs["jumping"], vs["step"]
     thr = cs.threshold_voltage(volts, steps)
@@ -147,12 +160,6 @@ def prototype_rows(memo: Memo | None = None) -> list[Row]:
         f"positive/negative step {pos:.3g}/{neg:.3g} um (paper {FIG9[0]}/{FIG9[1]}, printed as mm/s); the drive "
         "behind Fig. 9 is not stated",
         [g120], 1e6 * g120.speed_sem / 240.0,  # the mean step is the mean speed times the period
-    ))
-    rows.append(Row(
-        "the paper's speed as a step per cycle (178.68 mm/s / 240 Hz)", PAPER_STEP, PAPER_SPEED / 240.0 * 1e3, "um",
-        "consistency", False,
-        "unreconciled, not proven contradictory: 178.68 mm/s at 240 Hz is 744.5 um per cycle, 12.4x the 60 um the "
-        "paper calls its resolution (the smallest step) and Fig. 9's 59.73 um mean step, whose drive is not stated",
     ))
     return rows
 
