@@ -469,24 +469,8 @@ def follow(
             eigs.append(float(r.min_eig))
             iters.append(int(r.iterations))
             continue
-        # the local step failed between s_{k-1} and s_k: either the step was too long for Newton's basin
-        # (the branch goes on) or the branch ends (a fold). Continue in sub-steps, halving on failure:
-        # reaching s_k means the branch goes on; a sub-step that shrinks to round-off locates the fold.
-        lo, x_lo = float(s_values[k - 1]), x_prev
-        h = 0.5 * (float(s) - lo)
-        reached = None
-        for _ in range(4 * bisections):
-            t = min(lo + h, float(s))
-            rm = solve(local, x_lo, t)
-            if bool(rm.converged):
-                lo, x_lo = t, rm.x
-                if t >= float(s):
-                    reached = rm
-                    break
-            else:
-                h *= 0.5
-            if h <= 1e-12 * max(abs(lo), 1.0):
-                break
+        reached, lo, x_lo, h = _substeps(lambda x, t: solve(local, x, t), x_prev, float(s_values[k - 1]),
+                                         float(s), bisections)
         if reached is not None:
             x_prev = reached.x
             xs.append(np.asarray(reached.x))
@@ -513,6 +497,28 @@ def follow(
         lost_at=lost_at,
         x_at_loss=x_loss,
     )
+
+
+def _substeps(solve: Callable[[Array, float], Equilibrium], x_prev: Array, lo: float, s: float,
+              bisections: int) -> tuple[Equilibrium | None, float, Array, float]:
+    """The local step from ``lo`` to ``s`` failed: either it was too long for Newton's basin (the branch goes
+    on) or the branch ends there (a fold). Continue in sub-steps, halving on failure: reaching ``s`` means the
+    branch goes on (its equilibrium returned); a sub-step that shrinks to round-off locates the fold (None).
+    Also returned: the last load reached, its equilibrium's x and the last sub-step."""
+    x_lo = x_prev
+    h = 0.5 * (s - lo)
+    for _ in range(4 * bisections):
+        t = min(lo + h, s)
+        rm = solve(x_lo, t)
+        if bool(rm.converged):
+            lo, x_lo = t, rm.x
+            if t >= s:
+                return rm, lo, x_lo, h
+        else:
+            h *= 0.5
+        if h <= 1e-12 * max(abs(lo), 1.0):
+            break
+    return None, lo, x_lo, h
 
 
 def _fold_energy(f: EnergyLike, scalar: bool, xv: Array, sv: Array, args: tuple) -> Array:
