@@ -472,6 +472,23 @@ class InProcess:
             yield fn(*args, part)
 
 
+def _gridded(results: dict[tuple[int, ...], dict[str, Any]],
+             shape: tuple[int, ...]) -> tuple[dict[str, np.ndarray], set[str]]:
+    """The points' records as one array per output over the grid (NaN where a point failed), the outputs in
+    the order the points first name them; and the names of the boolean outputs."""
+    names: list[str] = []
+    for out in results.values():
+        names.extend(k for k in out if k not in names)
+    bools = {k for out in results.values() for k, v in out.items() if isinstance(v, bool | np.bool_)}
+    grid: dict[str, np.ndarray] = {}
+    for idx, out in results.items():
+        for k, v in out.items():
+            if k not in grid:
+                grid[k] = np.full(shape + np.shape(v), np.nan)
+            grid[k][idx] = np.asarray(v, dtype=float)
+    return {k: grid[k] for k in names}, bools
+
+
 def run_sweep(
     doc: dict[str, Any],
     axes: list[Axis],
@@ -541,18 +558,8 @@ def run_sweep(
         rec = (kept.get(flat) or fresh[flat])[0]
         if rec is not None:
             results[points[flat]] = rec
-    names: list[str] = []
-    for out in results.values():
-        names.extend(k for k in out if k not in names)
-    bools = {k for out in results.values() for k, v in out.items() if isinstance(v, bool | np.bool_)}
-    grid: dict[str, np.ndarray] = {}
-    for idx, out in results.items():
-        for k, v in out.items():
-            if k not in grid:
-                grid[k] = np.full(shape + np.shape(v), np.nan)
-            grid[k][idx] = np.asarray(v, dtype=float)
-    outs = {k: grid[k] for k in names}
-    declared = ev.units(names) if hasattr(ev, "units") else {}
+    outs, bools = _gridded(results, shape)
+    declared = ev.units(list(outs)) if hasattr(ev, "units") else {}
     return SweepResult(
         axes=axes, outputs=outs, bool_outputs=bools, failed=failed, reasons=reasons,
         robot=robot, units={**declared, **units}, peak=peak, inner=inner, method=ev.method,
