@@ -220,18 +220,8 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
     _check_objective(ev, doc, objective, goal)  # before the exploration, not after it
     land = run_sweep(doc, grid_axes + choices, outputs=ev, executor=executor, chunk=chunk, progress=progress,
                      store=store)
-    if objective not in land.outputs:
-        have = ", ".join(land.outputs) or "none (every point failed)"
-        raise InputError(goal, f"no output {objective!r} for this robot; outputs: {have}")
-    if objective in land.bool_outputs:
-        raise InputError(goal, f"output {objective!r} is a yes/no answer")
-    vals = np.asarray(land.outputs[objective], float)
-    if vals.ndim != len(land.axes):
-        raise InputError(goal, f"output {objective!r} is not a number")
+    vals = _landscape_values(land, objective, goal)
     finite = np.isfinite(vals)
-    if not finite.any():
-        reason = next((str(r) for r in land.reasons.ravel() if r), "")
-        raise InputError("--free", f"no point of the exploration could be evaluated ({reason})")
     order = np.argsort(np.where(finite, sign * vals, np.inf), axis=None, kind="stable")
     nf = len(free)
     cache: dict[tuple[Any, ...], float] = {}  # a bounded simplex revisits points on the box's faces
@@ -256,10 +246,48 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
     x_best = np.array(best.end)
     outputs = ev.point(_document(doc, free, choices, x_best, best.choice))  # the verification, afresh
     value = float(outputs.get(objective, np.nan))
+    flags = _optimum_flags(objective, value, best.value, free, x_best, outputs, peak, peak_of)
+    if peak is not None:
+        land.method = f"each design at its own peak of {peak_of} over {peak.path} ({land.method})"
+    method = (f"exploration: {samples}-value grid per free range x every choice through the one sweep "
+              f"({land.method}); refinement: bounded Nelder-Mead (SciPy) in the unit box of the free ranges "
+              f"from the best {len(refinements)} grid points; verified by the kind's point evaluation")
+    if not free:
+        method = (f"every choice evaluated through the one sweep ({land.method}); verified by the kind's point "
+                  "evaluation")
+    return DesignResult(
+        robot=land.robot, objective=objective, sense="maximize" if maximize else "minimize", free=free,
+        choices=choices, optimum={f.name: float(x) for f, x in zip(free, x_best, strict=True)},
+        chosen={c.name: i for c, i in zip(choices, best.choice, strict=True)}, value=value, outputs=outputs,
+        landscape=land, refinements=refinements, evaluations=int(vals.size + computed[0] + 2),  # + probe, check
+        converged=bool(best.converged and math.isfinite(value)), flags=tuple(flags), method=method,
+    )
+
+
+def _landscape_values(land: Any, objective: str, goal: str) -> np.ndarray:
+    """The objective over the exploration's grid: a number the robot gives, finite at one point at least."""
+    if objective not in land.outputs:
+        have = ", ".join(land.outputs) or "none (every point failed)"
+        raise InputError(goal, f"no output {objective!r} for this robot; outputs: {have}")
+    if objective in land.bool_outputs:
+        raise InputError(goal, f"output {objective!r} is a yes/no answer")
+    vals = np.asarray(land.outputs[objective], float)
+    if vals.ndim != len(land.axes):
+        raise InputError(goal, f"output {objective!r} is not a number")
+    if not np.isfinite(vals).any():
+        reason = next((str(r) for r in land.reasons.ravel() if r), "")
+        raise InputError("--free", f"no point of the exploration could be evaluated ({reason})")
+    return vals
+
+
+def _optimum_flags(objective: str, value: float, searched: float, free: list[Free], x_best: np.ndarray,
+                   outputs: dict[str, Any], peak: Axis | None, peak_of: str) -> list[Flag]:
+    """What the verifying evaluation at the optimum says of it: a value other than the search's, a free
+    parameter at an end of its range, a peak at an end of the inner axis, a walk not steady."""
     flags: list[Flag] = []
-    if not math.isclose(value, best.value, rel_tol=1e-9, abs_tol=1e-12):
-        flags.append(Flag("verification_differs", value, best.value,
-                          f"the verifying evaluation gave {objective} = {value:.9g}, the search {best.value:.9g}"))
+    if not math.isclose(value, searched, rel_tol=1e-9, abs_tol=1e-12):
+        flags.append(Flag("verification_differs", value, searched,
+                          f"the verifying evaluation gave {objective} = {value:.9g}, the search {searched:.9g}"))
     for f, x in zip(free, x_best, strict=True):
         u = (x - f.lo) / (f.hi - f.lo)
         if u < EDGE or u > 1 - EDGE:
@@ -276,21 +304,7 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         flags.append(Flag("not_steady", 0.0, 1.0,
                           "the verifying walk at the optimum did not reach a steady gait (the mean steps of the "
                           "two halves of its measured cycles differ by more than 5 %)"))
-    if peak is not None:
-        land.method = f"each design at its own peak of {peak_of} over {peak.path} ({land.method})"
-    method = (f"exploration: {samples}-value grid per free range x every choice through the one sweep "
-              f"({land.method}); refinement: bounded Nelder-Mead (SciPy) in the unit box of the free ranges "
-              f"from the best {len(refinements)} grid points; verified by the kind's point evaluation")
-    if not free:
-        method = (f"every choice evaluated through the one sweep ({land.method}); verified by the kind's point "
-                  "evaluation")
-    return DesignResult(
-        robot=land.robot, objective=objective, sense="maximize" if maximize else "minimize", free=free,
-        choices=choices, optimum={f.name: float(x) for f, x in zip(free, x_best, strict=True)},
-        chosen={c.name: i for c, i in zip(choices, best.choice, strict=True)}, value=value, outputs=outputs,
-        landscape=land, refinements=refinements, evaluations=int(vals.size + computed[0] + 2),  # + probe, check
-        converged=bool(best.converged and math.isfinite(value)), flags=tuple(flags), method=method,
-    )
+    return flags
 
 
 def _signed(f: Callable[[np.ndarray, tuple[int, ...]], float], sign: float, choice: tuple[int, ...],
