@@ -227,28 +227,8 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
     p0 = np.array([p.value for p in params])
     jac_fn = jacobian_implicit if jacobian == "implicit" else jacobian_fd
     memo = memo if memo is not None else Memo()
-    cache: dict[bytes, dict[str, float]] = {}
-    count = [0]
     every = list(range(len(params)))
-
-    def evaluate_at(x: np.ndarray) -> np.ndarray:
-        try:
-            y = evaluate(with_parameters(doc, params, p0 * x), names)
-        except InputError as exc:
-            at = ", ".join(f"{pp.name} = {v:.6g}" for pp, v in zip(params, p0 * x, strict=True))
-            raise InputError(
-                "--free", f"the model fails at {at} ({exc.message}); the targets may be inconsistent, "
-                "or narrow the search with --set / fewer free parameters"
-            ) from None
-        return np.array([y[n] for n in names])
-
-    def outputs(x: np.ndarray) -> dict[str, float]:
-        key = np.asarray(x, dtype=float).tobytes()
-        if key not in cache:
-            count[0] += 1
-            y = memo.get("outputs", every, p0 * x, lambda: evaluate_at(x))
-            cache[key] = {n: float(v) for n, v in zip(names, y, strict=True)}
-        return cache[key]
+    outputs = _Outputs(doc, params, p0, names, memo)
 
     # parameters the targets do not see at the start are held there (a zero gradient gives the trust
     # region no direction, only noise) and reported as not identifiable
@@ -308,8 +288,38 @@ def fit(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target],
         stderr=stderr, residuals=residuals, identifiable=ident,
         jacobian=("implicit (eigenvalue / adjoint derivatives on the assembly; other outputs: central "
                   "differences)" if jacobian == "implicit" else "central finite differences"),
-        converged=success, message=message, nfev=count[0], outputs=dict(y), flags=flags,
+        converged=success, message=message, nfev=outputs.count, outputs=dict(y), flags=flags,
     )
+
+
+class _Outputs:
+    """The model's targeted outputs at x = p / p0, each point computed once (``count``: how many), looked up
+    in and kept in ``memo``; a model that fails at a point says where."""
+
+    def __init__(self, doc: dict[str, Any], params: list[Any], p0: np.ndarray, names: list[str], memo: Memo) -> None:
+        self.doc, self.params, self.p0, self.names, self.memo = doc, params, p0, names, memo
+        self.cache: dict[bytes, dict[str, float]] = {}
+        self.count = 0
+
+    def _evaluate(self, x: np.ndarray) -> np.ndarray:
+        p = self.p0 * x
+        try:
+            y = evaluate(with_parameters(self.doc, self.params, p), self.names)
+        except InputError as exc:
+            at = ", ".join(f"{pp.name} = {v:.6g}" for pp, v in zip(self.params, p, strict=True))
+            raise InputError(
+                "--free", f"the model fails at {at} ({exc.message}); the targets may be inconsistent, "
+                "or narrow the search with --set / fewer free parameters"
+            ) from None
+        return np.array([y[n] for n in self.names])
+
+    def __call__(self, x: np.ndarray) -> dict[str, float]:
+        key = np.asarray(x, dtype=float).tobytes()
+        if key not in self.cache:
+            self.count += 1
+            y = self.memo.get("outputs", list(range(len(self.params))), self.p0 * x, lambda: self._evaluate(x))
+            self.cache[key] = {n: float(v) for n, v in zip(self.names, y, strict=True)}
+        return self.cache[key]
 
 
 def _parameters(doc: dict[str, Any], free: Sequence[str], targets: Sequence[Target], jacobian: str) -> list[Any]:
