@@ -250,28 +250,38 @@ def fit(curves: Sequence[Curve], model: str | ModelSpec, starts: int = 4, seed: 
             flags.append(Flag("integration_error", moved, INTEGRATION_TOL,
                               f"{c.name}: quartering the time steps moves the fitted stress by {moved:.2%} of the "
                               "curve's range: the relaxation times are short against the rows' spacing"))
-    if newton > NEWTON_RES_TOL:
-        flags.append(Flag("integration_not_converged", newton, NEWTON_RES_TOL,
-                          "a step's Newton solve of the viscous flow did not converge at the fitted parameters"))
-    if not best.success:
-        flags.append(Flag("not_converged", float(best.nfev), float(max_nfev), f"the fit did not converge: "
-                                                                                f"{best.message}"))
-    scale = {PRESSURE: stress_scale, TIME: duration, NUMBER: 1.0}
-    for prm, v in zip(spec.params, spec_values, strict=True):
-        if not prm.free and v - prm.offset < 1e-9 * scale[prm.dimension]:
-            flags.append(Flag("parameter_vanished", float(v), prm.offset,
-                              f"the fit drove {prm.name} to its bound {prm.offset:g}: the data do not want that term; "
-                              "a smaller model describes them as well"))
-    if ident["rank"] < k:
-        flags.append(Flag("not_identifiable", float(ident["rank"]), float(k),
-                          f"the data fix {ident['rank']} of {k} parameter combinations: those touching the others "
-                          "have no finite standard error"))
+    flags += _solution_flags(spec, spec_values, newton, best, max_nfev, ident, stress_scale, duration)
     logl = n * math.log(max(ssr, 1e-300) / n)
     return MaterialFit(
         model=spec.name, names=spec.names, units=tuple(SI_UNIT[p.dimension] for p in spec.params),
         values=spec_values, stderr=se, curves=tuple(rows), identifiability=ident, ssr=ssr, n=n,
         aic=logl + 2 * k, bic=logl + k * math.log(n), converged=bool(best.success), message=str(best.message),
         nfev=count[0], starts=starts, seconds=seconds, fitted_range=fitted_range(curves), flags=tuple(flags))
+
+
+def _solution_flags(spec: ModelSpec, spec_values: np.ndarray, newton: float, best: Any, max_nfev: int,
+                    ident: dict[str, Any], stress_scale: float, duration: float) -> list[Flag]:
+    """What the optimum says of itself: a viscous step's Newton solve not converged, the fit not converged,
+    a parameter driven to its bound, parameter combinations the data do not fix."""
+    out: list[Flag] = []
+    k = len(spec.params)
+    if newton > NEWTON_RES_TOL:
+        out.append(Flag("integration_not_converged", newton, NEWTON_RES_TOL,
+                          "a step's Newton solve of the viscous flow did not converge at the fitted parameters"))
+    if not best.success:
+        out.append(Flag("not_converged", float(best.nfev), float(max_nfev), f"the fit did not converge: "
+                                                                                f"{best.message}"))
+    scale = {PRESSURE: stress_scale, TIME: duration, NUMBER: 1.0}
+    for prm, v in zip(spec.params, spec_values, strict=True):
+        if not prm.free and v - prm.offset < 1e-9 * scale[prm.dimension]:
+            out.append(Flag("parameter_vanished", float(v), prm.offset,
+                              f"the fit drove {prm.name} to its bound {prm.offset:g}: the data do not want that term; "
+                              "a smaller model describes them as well"))
+    if ident["rank"] < k:
+        out.append(Flag("not_identifiable", float(ident["rank"]), float(k),
+                          f"the data fix {ident['rank']} of {k} parameter combinations: those touching the others "
+                          "have no finite standard error"))
+    return out
 
 
 def _identifiability(J: np.ndarray, names: Sequence[str], ssr: float, n: int) -> tuple[dict[str, Any], np.ndarray]:
