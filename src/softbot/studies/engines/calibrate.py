@@ -186,24 +186,8 @@ def calibrate(
         msg += "; some rows have no converged stable equilibrium at the optimum"
     r = resid(x)
     J = jac_np(x)
-    n, k = J.shape
-    if square:
-        # exactly determined: solved, not fitted. No degrees of freedom are left to estimate the scatter.
-        se = np.full(k, np.nan)
-        msg += "; exactly determined (as many rows as parameters): no standard error follows"
-        if np.max(np.abs(r)) > SQUARE_TOL_RAD:
-            ok = False
-            msg += f"; no exact solution found (largest residual {np.degrees(np.max(np.abs(r))):.3g} deg)"
-        elif np.linalg.matrix_rank(J) < k:
-            ok = False
-            msg += "; the Jacobian is singular there: the solution is not locally unique"
-    else:
-        s2 = float(r @ r) / (n - k)
-        try:
-            cov = np.linalg.inv(J.T @ J) * s2
-            se = np.sqrt(np.clip(np.diag(cov), 0, None)) * start
-        except np.linalg.LinAlgError:
-            se = np.full(k, np.inf)
+    se, solved, said = _standard_errors(r, J, start, square)
+    ok, msg = ok and solved, msg + said
     theta_model = r + y
     nz = np.abs(y) > 1e-12
     mape = float(np.mean(np.abs(r[nz] / y[nz])) * 100) if np.any(nz) else float("nan")
@@ -227,6 +211,28 @@ def calibrate(
         exactly_determined=square,
         envelope=envelope,
     )
+
+
+def _standard_errors(r: np.ndarray, J: np.ndarray, start: np.ndarray, square: bool) -> tuple[np.ndarray, bool, str]:
+    """The fitted parameters' standard errors from the residuals ``r`` and Jacobian ``J`` at the optimum
+    (relative parameters, scaled by ``start``); whether an exactly determined system was solved (a fit is);
+    and what the message adds."""
+    n, k = J.shape
+    if not square:
+        s2 = float(r @ r) / (n - k)
+        try:
+            cov = np.linalg.inv(J.T @ J) * s2
+            return np.sqrt(np.clip(np.diag(cov), 0, None)) * start, True, ""
+        except np.linalg.LinAlgError:
+            return np.full(k, np.inf), True, ""
+    # exactly determined: solved, not fitted. No degrees of freedom are left to estimate the scatter.
+    msg = "; exactly determined (as many rows as parameters): no standard error follows"
+    if np.max(np.abs(r)) > SQUARE_TOL_RAD:
+        return np.full(k, np.nan), False, msg + (f"; no exact solution found (largest residual "
+                                                 f"{np.degrees(np.max(np.abs(r))):.3g} deg)")
+    if np.linalg.matrix_rank(J) < k:
+        return np.full(k, np.nan), False, msg + "; the Jacobian is singular there: the solution is not locally unique"
+    return np.full(k, np.nan), True, msg
 
 
 def check_request(meas: Measurements, names: list[str], fixed: dict[str, float] | None = None,
