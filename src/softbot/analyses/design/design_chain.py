@@ -130,8 +130,7 @@ def design_chain(
             dropped.append(f"{label}: {why}")
             continue
         designs.append(d)
-    designs.sort(key=lambda d: d.error)
-    designs = designs[:top_k]
+    designs = sorted(designs, key=lambda d: d.error)[:top_k]
     method = METHOD_EXHAUSTIVE if search == "exhaustive" else METHOD_BEAM
     flags: dict[str, Flag] = {}
     for d in designs:
@@ -139,8 +138,7 @@ def design_chain(
             flags.setdefault(f.name, f)
     return ChainDesignResult(targets=tuple(targets), designs=tuple(designs), search=search, evaluated=evaluated,
                              space=space, bound=bound, pruned=n_pruned, certificate=certificate,
-                             dropped=tuple(dropped),
-                             seconds=time.perf_counter() - t0,
+                             dropped=tuple(dropped), seconds=time.perf_counter() - t0,
                              method=method, custom=custom, flags=tuple(flags.values()))
 
 
