@@ -42,7 +42,7 @@ test: lint typecheck imports
 # computed in full as written: tens of minutes on 2 cores, so `make test` only parses, reads and validates
 # them. CI runs this after `make test` (.ci/run).
 test-long: $(STAMP)
-	SOFTBOT_LONG_DOCS=1 $(PYTEST) tests/test_docs_long.py -k computes_and_answers
+	SOFTBOT_LONG_DOCS=1 $(PYTEST) tests/test_docs_long.py -k "computes_and_answers or benchmark_command"
 
 # The documentation site (mkdocs.yml) into site/: open site/index.html, or serve it with live reload by
 # `.venv/bin/mkdocs serve` (http://127.0.0.1:8000). --strict: a broken link or reference stops the build.

@@ -17,6 +17,8 @@
   The same commands are also computed in full, as written, by ``make test-long`` (``SOFTBOT_LONG_DOCS=1``;
   CI runs it after the test command): tens of minutes on 2 cores, so the README's test command skips
   them, saying so.
+- ``checked = "benchmark"`` (``python benchmarks/run.py NAME``): run as written from the repository's root
+  by ``make test-long`` only.
 
 An option group in square brackets (``[--plot gait.png]``: optional, as the page writes it) is given.
 """
@@ -93,6 +95,7 @@ def _cases(checked: str) -> list[Any]:
 DRY = _cases("dry")
 RUN = _cases("session")
 PYTHON = _cases("python")
+BENCHMARKS = _cases("benchmark")
 
 
 def _sequences() -> list[Any]:
@@ -130,10 +133,10 @@ def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 def test_the_long_commands_are_checked_here() -> None:
     """What not_run.toml says is checked here is collected here, and few commands are left unchecked."""
-    assert len(DRY) >= 15 and len(RUN) == 2 and len(PYTHON) == 1 and len(SEQUENCES) == 1
+    assert len(DRY) >= 15 and len(RUN) == 2 and len(PYTHON) == 1 and len(SEQUENCES) == 1 and len(BENCHMARKS) == 1
     unchecked = [(b.name, c) for b in site.BLOCKS if b.lang in site.SHELL for c, _ in site.commands(b.body)
                  if site._not_run(b, c) is not None and _entry(b, c) is None]
-    assert len(unchecked) <= 1, unchecked  # the benchmark (minutes, and it times the machine)
+    assert unchecked == [], unchecked
 
 
 @pytest.mark.parametrize("block,command,code", DRY)
@@ -199,6 +202,26 @@ def test_long_command_computes_and_answers(block: Any, command: str, code: int, 
             assert written.exists(), f"{block.name}: {command!r} wrote no {written.name}"
     if argv[0] == "demo":
         assert (workdir / "report" / "index.html").is_file()
+
+
+@pytest.mark.skipif(not LONG, reason="run only by `make test-long` (SOFTBOT_LONG_DOCS=1, CI runs it): a benchmark "
+                                     "takes minutes and times the machine")
+@pytest.mark.timeout(1800)
+@pytest.mark.parametrize("block,command,code", BENCHMARKS)
+def test_benchmark_command_runs_and_reports(block: Any, command: str, code: int) -> None:
+    """The page's benchmark as written, from the repository's root: it exits as the page says and ends each
+    benchmark's output with its JSON record, every case with softbot's rate, the baseline's and their ratio."""
+    import subprocess
+
+    argv = shlex.split(command, comments=True)
+    assert argv[0] == "python", command
+    done = subprocess.run([sys.executable, *argv[1:]], cwd=ROOT, capture_output=True, text=True, timeout=1700)
+    assert done.returncode == code, f"{block.name}: {command!r} exited {done.returncode}\n{done.stderr[-2000:]}"
+    records = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    assert records, done.stdout[-2000:]
+    for record in records:
+        for case in record["cases"]:
+            assert {"softbot", "baseline", "ratio"} <= set(case), case
 
 
 @pytest.mark.parametrize("block,commands", SEQUENCES)

@@ -77,6 +77,7 @@ HOW = {
     "dry": ("the test command runs it as written up to the computation (parsed, its files read, every input "
             "validated); `make test-long`, which CI runs, computes it in full"),
     "sequence": "the tests run it as written and in full, after the block's lines before it, in one folder",
+    "benchmark": "`make test-long`, which CI runs, runs it as written",
 }
 
 
