@@ -126,8 +126,9 @@ def loop_emitters(jaxlib_version: str | None = None) -> bool:
     ``benchmarks/run.py walk blocks``, two runs each way: the same steps/s and solves/s within the
     machine's noise (walking 2.29e6/1.51e6 → 2.23e6/1.56e6 steps/s; a 4-block chain's batched solves
     2.4e4/3.0e4 → 4.6e4/3.2e4 a second), compiles 10-30 % shorter. The arithmetic differs by round-off
-    only; the test command's other-arithmetic pass runs with the fusion emitters (the Makefile's
-    ``OTHER_ARITHMETIC``), so a test that held under one of them only would fail there."""
+    at most: the crawler prototype's chaotic 240 Hz gait is bit for bit the same under both (108.18096599748962
+    mm/s, its half-step check 1.7 %); the test command's other-arithmetic pass runs with the fusion
+    emitters (the Makefile's ``OTHER_ARITHMETIC``), so a test that held under one of them only would fail there."""
     if jaxlib_version is None:
         try:
             from importlib.metadata import version
