@@ -138,3 +138,4 @@ def test_the_demo_answers_with_a_result_a_failed_section_kept_and_the_command_re
     assert main(["demo", "--out", str(tmp_path / "r2")]) == 1
     out = capsys.readouterr().out
     assert "converged: no (1 of 2 not)" in out and "a good section" in out and "(FAILED)" in out
+    assert out.startswith("method: softbot demo"), out[:200]  # the progress went to stderr, not above the answer

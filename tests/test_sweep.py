@@ -102,6 +102,27 @@ def test_csv_for_one_axis(cli, capsys, fake, tmp_path):
     assert lines[0].startswith("width [mm],area_mm [mm],")
     assert len(lines) == 4
     assert lines[3].split(",")[-2] == "true" and "too wide" in lines[3]
+    # the table is headed as every command's answer is (print_result): a failed point is not converged
+    out = capsys.readouterr().out
+    assert out.startswith("method: each point evaluated") and "\nconverged: no (1 of 3 not)\n" in out, out
+    assert "\nflags: " in out and f"wrote {csv}" in out
+
+
+def test_a_point_whose_gait_is_not_converged_is_not_converged():
+    """A sweep's converged, per point: evaluated, and its gait's numbers converged (the not_converged
+    output, as grid_flags counts it): a sweep of such points does not head its table 'converged: yes'."""
+    from softbot.studies.engines.sweep import Axis, SweepResult, grid_flags
+
+    outputs = {"speed_mm_s": np.array([1.0, 2.0, np.nan, 4.0]), "not_converged": np.array([0.0, 1.0, np.nan, 0.0])}
+    failed = np.array([False, False, True, False])
+    r = SweepResult(axes=[Axis("v", "v", np.arange(4.0), "V", (0, 1, 2, 3))], outputs=outputs,
+                    bool_outputs={"not_converged"}, failed=failed, reasons=np.array(["", "", "x", ""], dtype=object),
+                    robot="r", flags=grid_flags(outputs, None))
+    assert r.converged.tolist() == [True, False, False, True]
+    assert [f.name for f in r.flags] == ["not_converged"]
+    without = SweepResult(axes=r.axes, outputs={"speed_mm_s": outputs["speed_mm_s"]}, bool_outputs=set(),
+                          failed=failed, reasons=r.reasons, robot="r")
+    assert without.converged.tolist() == [True, True, False, True]
 
 
 @pytest.mark.parametrize(

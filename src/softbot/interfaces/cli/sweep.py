@@ -15,9 +15,7 @@ from softbot.interfaces.cli.common import (
     add_set_option,
     check_png_path,
     parse_sets,
-    print_flags,
     print_result,
-    print_table,
     select_device,
 )
 from softbot.robotfile.document import load_robot_file, with_values
@@ -180,13 +178,10 @@ def run(args: argparse.Namespace) -> int:
 
         heads = [f"{a.name} [{a.unit}]" if a.unit else a.name for a in axes] + [head(k) for k in names] + [
             "failed because"]
-        print_table(heads, rows, title=f"sweep: {result.robot}")
-        print_flags(result.flags)
         nfail = int(result.failed.sum())
-        if nfail:
-            print(f"{nfail} of {result.failed.size} points failed (reasons above)")
-        if args.out:
-            print(f"wrote {args.out}")
+        notes = ((f"{nfail} of {result.failed.size} points failed (reasons above)",) if nfail else ()) + (
+            (f"wrote {args.out}",) if args.out else ())
+        print_result(result, as_json=False, headers=heads, rows=rows, title=f"sweep: {result.robot}", notes=notes)
     return 0
 
 

@@ -62,13 +62,15 @@ class DemoReport:
 
 
 def run_demo(out_dir: str | Path) -> DemoReport:
+    from rich.console import Console
     from rich.progress import Progress
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sections: list[Section] = []
     summary: list[tuple[str, bool, float]] = []
-    with Progress(transient=True) as progress:
+    # the progress on stderr: stdout is the answer (a transient bar left an empty line at its head)
+    with Progress(transient=True, console=Console(stderr=True)) as progress:
         task = progress.add_task("demo", total=len(SECTIONS))
         for name in SECTIONS:
             t = time.perf_counter()

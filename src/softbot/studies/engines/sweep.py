@@ -171,7 +171,12 @@ class SweepResult:
 
     @property
     def converged(self) -> np.ndarray:
-        return ~self.failed
+        """Per point: evaluated, and its numbers converged (a gait whose mean speed moves by more than 10 % with
+        the averaging length or the time step is not: the ``not_converged`` output, softbot.analyses.gait_stats)."""
+        nc = self.outputs.get("not_converged")
+        if nc is None or np.shape(nc) != self.failed.shape:
+            return ~self.failed
+        return ~self.failed & ~(np.nan_to_num(np.asarray(nc, dtype=float)) > 0.5)
 
     def unit(self, name: str) -> str:
         return self.units.get(name, "")
