@@ -26,7 +26,8 @@ imports: $(STAMP)
 	$(BIN)/lint-imports --no-cache
 
 # The numeric tests run a second time under another arithmetic (another BLAS kernel, XLA instruction set
-# and XLA's CPU code emitters: its default fusion emitters, which configure() replaces where it can), so a test that pins digits this machine happens to give fails here, not on a user's machine.
+# and XLA's CPU code emitters: its default fusion emitters, which configure() replaces where it can), so a
+# test that pins digits this machine happens to give fails here, not on a user's machine.
 # --dist loadgroup: a module's tests share one worker, so what they compile is compiled once, not on both;
 # the modules that share one expensive session fixture form one group (tests/conftest.py, SHARED_GROUPS).
 OTHER_ARITHMETIC := OPENBLAS_CORETYPE=Prescott XLA_FLAGS="--xla_cpu_max_isa=AVX --xla_cpu_use_fusion_emitters=true"
@@ -39,8 +40,8 @@ test: lint typecheck imports
 	$(OTHER_ARITHMETIC) $(PYTEST) -m numeric tests
 
 # The paper pages' long commands (walks, sweeps, designs, the demo: docs/hooks/not_run.toml, checked = "dry"),
-# computed in full as written: tens of minutes on 2 cores, so `make test` only parses, reads and validates
-# them. CI runs this after `make test` (.ci/run).
+# computed in full as written, and the bristle page's benchmark (checked = "benchmark"): about 26 min on 2
+# cores, so `make test` only parses, reads and validates the commands. CI runs this after `make test` (.ci/run).
 test-long: $(STAMP)
 	SOFTBOT_LONG_DOCS=1 $(PYTEST) tests/test_docs_long.py -k "computes_and_answers or benchmark_command"
 

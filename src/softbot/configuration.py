@@ -130,12 +130,12 @@ def loop_emitters(jaxlib_version: str | None = None) -> bool:
     mm/s, its half-step check 1.7 %); the test command's other-arithmetic pass runs with the fusion
     emitters (the Makefile's ``OTHER_ARITHMETIC``), so a test that held under one of them only would fail there."""
     if jaxlib_version is None:
-        try:
-            from importlib.metadata import version
+        from importlib.metadata import PackageNotFoundError, version
 
+        try:
             jaxlib_version = version("jaxlib")
-        except Exception:  # noqa: BLE001 - not installed as a distribution: leave XLA's default
-            return EMITTERS_FLAG in os.environ.get("XLA_FLAGS", "")
+        except PackageNotFoundError:  # not installed as a distribution: XLA's default
+            jaxlib_version = ""
     if jaxlib_version.startswith(EMITTERS_MEASURED):
         _add_xla_flag(EMITTERS_FLAG, "false")
     return EMITTERS_FLAG in os.environ.get("XLA_FLAGS", "")

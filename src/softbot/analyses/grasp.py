@@ -147,10 +147,10 @@ def grasp(g: Gripper, voltages: np.ndarray) -> GraspResult:
             tips[k] = np.asarray(tip_fn(jnp.asarray(path.x[k])))
         else:
             converged = False
-    touch_v, th_touch = (None, None) if k_touch is None else _touch(g, voltages, path.x, k_touch, tip_fn)
+    touch_v: float | None = None
     f_req = required_force(g)
-    if k_touch is not None and touch_v is not None:
-        assert th_touch is not None
+    if k_touch is not None:
+        touch_v, th_touch = _touch(g, voltages, path.x, k_touch, tip_fn)
         pc = np.array(tip_fn(jnp.asarray(th_touch)))
         pc[0] = g.object_half_width  # the face itself
         solve = _kkt_solver(g)

@@ -173,10 +173,10 @@ class SweepResult:
     def converged(self) -> np.ndarray:
         """Per point: evaluated, and its numbers converged (a gait whose mean speed moves by more than 10 % with
         the averaging length or the time step is not: the ``not_converged`` output, softbot.analyses.gait_stats)."""
-        nc = self.outputs.get("not_converged")
-        if nc is None or np.shape(nc) != self.failed.shape:
+        nc = not_converged(self.outputs)
+        if nc is None or nc.shape != self.failed.shape:
             return ~self.failed
-        return ~self.failed & ~(np.nan_to_num(np.asarray(nc, dtype=float)) > 0.5)
+        return ~self.failed & ~nc
 
     def unit(self, name: str) -> str:
         return self.units.get(name, "")
@@ -289,6 +289,13 @@ def checked_peaks(kind: Kind, docs: list[dict[str, Any]], peak: Axis,
     return list(kind.inner().peaks_outputs(docs, peak.path, values, outs))
 
 
+def not_converged(outputs: dict[str, np.ndarray]) -> np.ndarray | None:
+    """Where a point's gait numbers are not converged (its ``not_converged`` output set; NaN, a failed
+    point, is not counted here), or None if the outputs have no such output."""
+    nc = outputs.get("not_converged")
+    return None if nc is None else np.asarray(nc, dtype=float) > 0.5
+
+
 def grid_flags(outputs: dict[str, np.ndarray], peak: Axis | None) -> tuple[Flag, ...]:
     """The sweep's flags from its outputs: ``peak_at_edge`` where a point's peak search ended on an
     end of its window, ``not_converged`` where a point's gait number is not converged
@@ -301,9 +308,9 @@ def grid_flags(outputs: dict[str, np.ndarray], peak: Axis | None) -> tuple[Flag,
                         f"at {n} of {edge.size} points the largest value over {peak.name} = "
                         f"{peak.values[0]:g}..{peak.values[-1]:g} {peak.unit} sits at an end of the window: "
                         "no peak inside it (peak_at_edge per point); widen the window"))
-    nc = outputs.get("not_converged")
-    if nc is not None and np.nansum(nc > 0.5):
-        n = int(np.nansum(nc > 0.5))
+    nc = not_converged(outputs)
+    if nc is not None and nc.any():
+        n = int(nc.sum())
         out.append(Flag("not_converged", float(n), 0.0,
                         f"at {n} of {nc.size} points the gait's mean speed moves by more than 10 % with the "
                         "averaging length or the time step (not_converged per point; softbot.analyses.gait_stats)"))
