@@ -176,9 +176,19 @@ def test_long_command_parses_reads_and_validates(block: Any, command: str, code:
 LONG = os.environ.get("SOFTBOT_LONG_DOCS") == "1"
 
 
+def _answered_the_one_way(block: Any, command: str, argv: list[str], stdout: str) -> None:
+    """Every command prints its answer one way: method, converged and flags first (print_result), or those
+    three keys in its --json."""
+    if "--json" in argv:
+        answer = json.loads(stdout)
+        assert {"method", "converged", "flags"} <= set(answer), f"{block.name}: {command!r}: {sorted(answer)}"
+    else:
+        assert stdout.startswith("method: ") and "\nflags: " in stdout, f"{block.name}: {command!r}\n{stdout}"
+
+
 @pytest.mark.skipif(not LONG, reason="computed in full only by `make test-long` (SOFTBOT_LONG_DOCS=1, CI runs it): "
-                                     "walks, sweeps, designs and the demo take minutes each")
-@pytest.mark.timeout(2700)  # the crawler's sweep of 16 designs' speed peaks is the longest: ~10 min cold, 2 cores
+                                     "the walks, sweeps, designs and demo take about 26 min together on 2 cores")
+@pytest.mark.timeout(2700)  # the longest, the crawler's design over four spike angles, took 749-802 s (2 cores)
 @pytest.mark.parametrize("block,command,code", DRY)
 def test_long_command_computes_and_answers(block: Any, command: str, code: int, workdir: Path,
                                            capsys: pytest.CaptureFixture[str]) -> None:
@@ -191,11 +201,7 @@ def test_long_command_computes_and_answers(block: Any, command: str, code: int, 
     got = main(argv)
     out = capsys.readouterr()
     assert got == code, f"{block.name}: {command!r} exited {got}, expected {code}\n{out.err[-2000:]}"
-    if "--json" in argv:
-        answer = json.loads(out.out)
-        assert {"method", "converged", "flags"} <= set(answer), f"{block.name}: {command!r}: {sorted(answer)}"
-    else:
-        assert out.out.startswith("method: ") and "\nflags: " in out.out, f"{block.name}: {command!r}\n{out.out}"
+    _answered_the_one_way(block, command, argv, out.out)
     for flag in ("--out", "--plot", "--animate"):
         if flag in argv:
             written = workdir / argv[argv.index(flag) + 1]
@@ -234,8 +240,7 @@ def test_a_block_s_commands_run_in_order_in_one_folder(block: Any, commands: lis
         got = main(argv)
         out = capsys.readouterr()
         assert got == code, f"{block.name}: {command!r} exited {got}, expected {code}\n{out.err}"
-        # every command prints its answer one way: method, converged and flags first (print_result)
-        assert out.out.startswith("method: ") and "\nflags: " in out.out, f"{block.name}: {command!r}\n{out.out}"
+        _answered_the_one_way(block, command, argv, out.out)
         for flag in ("--out", "--plot"):  # every file a line says it writes is there for the lines after it
             if flag in argv:
                 assert (workdir / argv[argv.index(flag) + 1]).is_file(), f"{block.name}: {command!r} wrote none"
