@@ -17,7 +17,7 @@ import numpy as np
 
 from softbot import validity
 from softbot.components import dea_block as blk
-from softbot.components.block_defaults import PAPER_DEFAULTS, envelope_inputs
+from softbot.components.block_defaults import bend_quantities, envelope_inputs
 from softbot.results import Flag
 
 _tension = jax.jit(jax.vmap(blk.net_film_tension, in_axes=(0, 0, None)))
@@ -34,32 +34,23 @@ def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: f
     (``block_creep.history_flags``), which the blocks' hyperelastic film here is not."""
     v = np.atleast_1d(np.asarray(voltage, dtype=float))
     th = np.asarray(theta, dtype=float).reshape(len(v), -1)
-    strain = np.concatenate([
-        np.atleast_1d(validity.niti_bending_strain(b["D"], th[:, i], b["L"])) for i, b in enumerate(blocks)
-    ])
-    values: dict[str, object] = {"niti_strain": strain, "voltage": np.asarray(voltage, dtype=float),
-                                 "payload": np.atleast_1d(np.asarray(load, dtype=float))}
+    params = [blk.make_block(b) for b in blocks] if film else []
     inputs = [envelope_inputs(b) for b in blocks]
-    for q in ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction"):
-        values[q] = np.array([x[q] for x in inputs])
-    values["cap_contact"] = np.concatenate([_cap_contact(th[:, i], {**PAPER_DEFAULTS, **b})
-                                            for i, b in enumerate(blocks)])
+    bent = [bend_quantities(b, th[:, i]) for i, b in enumerate(blocks)]
+    values: dict[str, object] = {q: np.array([x[q] for x in inputs]) for q in _PER_BLOCK}
+    values.update({q: np.concatenate([x[q] for x in bent]) for q in ("niti_strain", "cap_contact")})
+    values.update({"voltage": v, "payload": np.atleast_1d(np.asarray(load, dtype=float))})
     if not film:
         return validity.BLOCKS.check(values)
     if field is None:
-        field = np.stack([np.asarray(_field(jnp.asarray(th[:, i]), jnp.asarray(v), blk.make_block(b)))
-                          for i, b in enumerate(blocks)], axis=1)
+        field = np.stack([np.asarray(_field(jnp.asarray(th[:, i]), jnp.asarray(v), p))
+                          for i, p in enumerate(params)], axis=1)
     values["film_field"] = np.asarray(field, dtype=float)
-    values["breakdown_field"] = float(min({**PAPER_DEFAULTS, **b}["E_breakdown"] for b in blocks))
-    values["film_tension"] = np.concatenate([
-        np.asarray(_tension(jnp.asarray(th[:, i]), jnp.asarray(v), blk.make_block(b)))
-        for i, b in enumerate(blocks)
-    ])
+    values["breakdown_field"] = float(min(float(p.E_breakdown) for p in params))
+    values["film_tension"] = np.concatenate([np.asarray(_tension(jnp.asarray(th[:, i]), jnp.asarray(v), p))
+                                             for i, p in enumerate(params)])
     return validity.BLOCKS.check(values)
 
 
-def _cap_contact(theta: np.ndarray, b: dict[str, float]) -> np.ndarray:
-    """|θ| over the bend at which the caps' inner faces touch: on the film side (θ > 0) at d_cap/2 + h
-    from the rods, on the rod side at d_cap/2 − h (the faces are L apart at the rods)."""
-    arm = np.where(theta >= 0, 0.5 * b["d_cap"] + b["h"], max(0.5 * b["d_cap"] - b["h"], 1e-12))
-    return np.abs(theta) * arm / b["L"]
+# the envelope's input quantities an answer is held against, one value per block
+_PER_BLOCK = ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction")

@@ -4,6 +4,8 @@ them; its docstring gives the reasoning behind each value)."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from softbot import validity
 from softbot.units import G  # noqa: F401  (block modules and the CLI read it from here)
 
@@ -72,3 +74,14 @@ def envelope_inputs(values: dict[str, float]) -> dict[str, float]:
         "slenderness": validity.slenderness(v["L"], v["D"]),
         "cap_fraction": validity.cap_fraction(v["L"], v["L_rigid"]),
     }
+
+
+def bend_quantities(values: dict[str, float], theta: np.ndarray) -> dict[str, np.ndarray]:
+    """A block's envelope quantities at its angles ``theta`` (rad, (K,)): the rods' bending strain and
+    |θ| over the bend at which the caps' inner faces touch. Those faces are L apart at the rods, and meet
+    on the film side (θ > 0) at d_cap/2 + h from the rods, on the rod side at d_cap/2 − h."""
+    v = {**PAPER_DEFAULTS, **values}
+    theta = np.asarray(theta, dtype=float)
+    arm = np.where(theta >= 0, 0.5 * v["d_cap"] + v["h"], max(0.5 * v["d_cap"] - v["h"], 1e-12))
+    return {"niti_strain": np.atleast_1d(validity.niti_bending_strain(v["D"], theta, v["L"])),
+            "cap_contact": np.atleast_1d(np.abs(theta) * arm / v["L"])}

@@ -203,7 +203,8 @@ MAX_CHAIN_BLOCKS = 64
 
 def read_chain(doc: dict[str, Any] | None, flags: dict[str, Any] | None = None) -> ChainInputs:
     """The chain of a ``kind = "chain"`` document (None: flags only); ``flags`` (the given command-line
-    values ids, phi, voltage, load, force, sets) override the file's fields."""
+    values ids, phi, voltage, load, force, and sets, the ``--set`` texts by name) override the file's
+    fields; every text is parsed here, each refusal naming its flag or field."""
     flags = {k: v for k, v in (flags or {}).items() if v is not None}
     spec = _spec(doc)
     common = parse_overrides({k: _text(v) for k, v in spec.block.items()}, prefix="block.")
@@ -223,7 +224,7 @@ def read_chain(doc: dict[str, Any] | None, flags: dict[str, Any] | None = None) 
                          f"{len(bases)} blocks; at most {MAX_CHAIN_BLOCKS}: the chain's equilibrium is compiled for "
                          "its length and the compile time grows faster than the length (64 blocks: about a minute "
                          "on 2 CPU cores; 200: past three minutes)")
-    sets = {**common, **flags.get("sets", {})}
+    sets = {**common, **parse_overrides(flags.get("sets", {}))}
     values = checked_blocks(bases, labels, sets)
     phi_text, phi_field = _pick(flags, "phi", spec.phi, "phi")
     phi = block_angles(phi_text, len(values), phi_field)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from softbot.interfaces.cli.blockopts import add_voltage_option
 from softbot.interfaces.cli.common import (
@@ -43,19 +44,26 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     check_png_path(args.plot)
     sets = parse_sets(args.set)
-    from softbot.interfaces.cli.block_creep import history_texts, run_creep
+    from softbot.interfaces.cli.block_creep import history_texts, show_creep
     from softbot.robotfile.chain import read_block
 
     history = history_texts(args)  # None without --film (a history's flag is then refused)
     inputs = read_block({"D": args.D, "L": args.L, "lambda1": args.lambda1}, sets, args.voltage, args.load, history)
-    if inputs.history is not None:  # a creeping film answers a voltage history in time (cli/block_creep.py)
-        return run_creep(args, inputs)
+    from softbot.studies.kinds.block import BlockAnswer, block  # the compute layers, once the input is accepted
+
+    answer = block(inputs, args.film, initial=args.film_state)  # with --film, in time (cli/block_creep.py)
+    if isinstance(answer, BlockAnswer):
+        _show(args, answer)
+    else:
+        show_creep(args, answer, inputs.history)
+    return 0
+
+
+def _show(args: argparse.Namespace, answer: Any) -> None:
+    """The ramp's table (and ``--plot``): kV, degrees and V/um, the film's flags per row."""
     import numpy as np
 
-    from softbot.studies.kinds.block import block
-
-    answer = block(inputs)
-    r, values = answer.bend, inputs.values
+    r, values = answer.bend, answer.inputs.values
     if args.plot:
         from softbot.interfaces.plots import plot_angle_vs_voltage
 
@@ -74,7 +82,6 @@ def run(args: argparse.Namespace) -> int:
     print_result(answer, as_json=args.json, rows=rows, title=f"single block, load {args.load}",
                  notes=instability_note(r.instability_voltage),
                  headers=["voltage kV", "theta deg", "converged", "stable", "field V/um", "> breakdown", "slack"])
-    return 0
 
 
 def instability_note(v_inst: float | None) -> tuple[str, ...]:

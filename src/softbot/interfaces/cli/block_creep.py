@@ -48,14 +48,11 @@ def _deg(x: float) -> str:
     return f"{np.degrees(x):.4f} deg" if np.isfinite(x) else "no stable equilibrium"
 
 
-def run_creep(args: argparse.Namespace, inputs: Any) -> int:
-    """``inputs`` the block's with its voltage history (``softbot.robotfile.chain.BlockInputs``)."""
+def show_creep(args: argparse.Namespace, answer: Any, history: Any) -> None:
+    """A creeping block's answer (``softbot.studies.kinds.block.CreepAnswer``) along its voltage history
+    (``softbot.robotfile.chain.VoltageHistory``): 25 rows of its table, and ``--plot``."""
     import numpy as np
 
-    from softbot.studies.kinds.block import creeping_block
-
-    answer = creeping_block(inputs, args.film, initial=args.film_state)
-    history = inputs.history
     r = answer.creep
     if args.plot:
         _plot(args.plot, r, f"block with film {answer.film} ({answer.model}), {history.kind} to "
@@ -68,17 +65,13 @@ def run_creep(args: argparse.Namespace, inputs: Any) -> int:
                  rows=[[r.t[i], r.voltage[i] / 1e3, np.degrees(r.theta[i]), r.stable[i], r.slack[i]] for i in keep],
                  title=f"creeping block, film {answer.film} ({answer.model}), initial state {r.initial}",
                  notes=(note,))
-    return 0
 
 
-def run_chain_creep(args: argparse.Namespace, c: Any) -> int:
-    """``softbot chain ... --film PARAMS.toml``: the chain read by ``robotfile.chain.read_chain`` (``c``)
-    with its voltage history, its every block's film the fitted law, answering the history in time."""
+def show_chain_creep(args: argparse.Namespace, answer: Any, c: Any) -> None:
+    """``softbot chain ... --film PARAMS.toml``: the creeping chain's answer (``CreepAnswer``) for the chain
+    read by ``robotfile.chain.read_chain`` (``c``) along its voltage history: 25 rows, and ``--plot``."""
     import numpy as np
 
-    from softbot.studies.kinds.chain import creeping_chain
-
-    answer = creeping_chain(c, args.film, initial=args.film_state)
     history = c.history
     r = answer.creep
     label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
@@ -95,7 +88,6 @@ def run_chain_creep(args: argparse.Namespace, c: Any) -> int:
                           "tip z mm", "stable"],
                  rows=[[r.t[i], vk[i] / 1e3, *np.degrees(r.theta[i]), *(r.tip_position[i] * 1e3), r.stable[i]]
                        for i in keep])
-    return 0
 
 
 def _plot(path: str, r: object, title: str) -> None:

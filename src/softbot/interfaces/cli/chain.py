@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.block import instability_note
-from softbot.interfaces.cli.blockopts import add_voltage_option, overrides
+from softbot.interfaces.cli.blockopts import add_voltage_option
 from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
     add_device_option,
     add_output_options,
     add_set_option,
     check_png_path,
+    parse_sets,
     print_result,
     select_device,
 )
@@ -42,11 +44,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     select_device(args.device)
     check_png_path(args.plot)
-    from softbot.interfaces.cli.block_creep import history_texts, run_chain_creep
+    from softbot.interfaces.cli.block_creep import history_texts, show_chain_creep
     from softbot.robotfile.chain import read_chain
 
+    history = history_texts(args)  # None without --film (a history's flag is then refused)
     flags = {"ids": args.ids, "phi": args.phi, "voltage": args.voltage, "load": args.load, "force": args.force,
-             "sets": overrides(args), "history": history_texts(args)}
+             "sets": parse_sets(args.set), "history": history}
     if args.robot is None:
         if args.ids is None:
             raise InputError("--ids", "required (design IDs from base to tip, e.g. 63,35,4) without a robot file")
@@ -54,14 +57,22 @@ def run(args: argparse.Namespace) -> int:
     else:
         doc = load_robot_file(args.robot)
     c = read_chain(doc, flags)
-    if c.history is not None:  # a creeping film answers a voltage history in time (cli/block_creep.py)
-        return run_chain_creep(args, c)
-    import numpy as np  # the compute layers, once the input read without them is accepted
+    from softbot.studies.kinds.chain import ChainAnswer, chain  # the compute layers, once the input is accepted
+
+    a = chain(c, film=args.film, initial=args.film_state)  # with --film, in time (cli/block_creep.py)
+    if isinstance(a, ChainAnswer):
+        _show(args, c, a)
+    else:
+        show_chain_creep(args, a, c)
+    return 0
+
+
+def _show(args: argparse.Namespace, c: Any, a: Any) -> None:
+    """The ramp's table (and ``--plot``) of the chain read as ``c``: kV, degrees and mm."""
+    import numpy as np
 
     from softbot.components.dea_block import G
-    from softbot.studies.kinds.chain import chain
 
-    a = chain(c)
     r = a.bend
     label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
     if args.plot:
@@ -77,4 +88,3 @@ def run(args: argparse.Namespace) -> int:
                  headers=["voltage kV", *[f"theta{j + 1} deg" for j in range(len(c.values))], "total deg",
                           "tip x mm", "tip y mm", "tip z mm", "stable"],
                  notes=tuple(instability_note(r.instability_voltage)))
-    return 0

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
-from softbot.interfaces.cli.blockopts import overrides
 from softbot.interfaces.cli.common import (
     BLOCK_SET_HELP,
     add_output_options,
     add_set_option,
     check_png_path,
+    parse_sets,
     print_result,
 )
 from softbot.robotfile.document import load_robot_file
@@ -49,7 +49,7 @@ def read_inputs(args: argparse.Namespace) -> GripperInputs:
 
     flags = {"ids": args.ids, "fingers": args.fingers, "object_mass": args.object_mass,
              "object_width": args.object_width, "friction": args.friction, "base_angle": args.base_angle,
-             "base_gap": args.base_gap, "voltage": args.voltage, "sets": overrides(args)}
+             "base_gap": args.base_gap, "voltage": args.voltage, "sets": parse_sets(args.set)}
     doc = None if args.robot is None else load_robot_file(args.robot)
     return read_gripper(doc, flags)
 

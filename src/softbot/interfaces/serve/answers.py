@@ -88,12 +88,6 @@ def _int(fields: Fields, name: str, field: str, default: int | None) -> int | No
     return default if v is None else whole(v, field)
 
 
-def _block_overrides(fields: Fields) -> dict[str, float]:
-    from softbot.robotfile.block_inputs import parse_overrides
-
-    return parse_overrides(parse_sets(_sets(fields)))
-
-
 def block(fields: Fields) -> dict[str, Any]:
     """``softbot block --D .. --L .. --lambda1 .. --voltage .. --load .. [--set ..] --json`` (the command's entry)."""
     from softbot.robotfile.chain import read_block
@@ -159,7 +153,7 @@ def chain(fields: Fields) -> dict[str, Any]:
     if doc is None and ids is None:
         raise InputError("--ids", "required (design IDs from base to tip, e.g. 63,35,4) without a robot file")
     flags = {"ids": ids if doc is None else None, "phi": _text(fields, "phi"), "voltage": _text(fields, "voltage"),
-             "load": _text(fields, "load"), "force": _text(fields, "force"), "sets": _block_overrides(fields)}
+             "load": _text(fields, "load"), "force": _text(fields, "force"), "sets": parse_sets(_sets(fields))}
     c = read_chain(doc, flags)
     out = chain_answer(c, _chain_model(c, build_chain)).to_json()  # the command's own Result
     return _reply(out)
@@ -174,7 +168,7 @@ def grasp(fields: Fields) -> dict[str, Any]:
     names = ("ids", "object_mass", "object_width", "friction", "base_angle", "base_gap", "voltage")
     given: dict[str, Any] = {n: _text(fields, n) for n in names}
     given["fingers"] = _int(fields, "fingers", "--fingers", None)
-    given["sets"] = _block_overrides(fields)
+    given["sets"] = parse_sets(_sets(fields))
     gi = read_gripper(None, given)
     out = grasp_answer(gi).to_json()  # the command's own Result
     return _reply(out)

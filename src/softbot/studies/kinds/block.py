@@ -42,8 +42,12 @@ class BlockAnswer(Answer):
         })}
 
 
-def block(inputs: BlockInputs) -> BlockAnswer:
-    """The block of ``inputs`` up its ramp (continuation through its folds) and its flags."""
+def block(inputs: BlockInputs, film: str | None = None, initial: str = "relaxed") -> BlockAnswer | CreepAnswer:
+    """The block of ``inputs`` up its ramp (continuation through its folds) and its flags; with ``film``
+    (a creeping law's file, from ``softbot material fit``) its bend in time along ``inputs.history``
+    instead (``creeping_block``)."""
+    if film is not None:
+        return creeping_block(inputs, film, initial)
     r = sweep_block(make_block(inputs.values), inputs.voltages, inputs.load)
     flags = block_flags([inputs.values], r.voltage, inputs.load, r.theta, r.field)
     return BlockAnswer(inputs=inputs, bend=r, flags=flags)

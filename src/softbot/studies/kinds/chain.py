@@ -49,9 +49,13 @@ class ChainAnswer(Answer):
         })}
 
 
-def chain(inputs: ChainInputs, built: Chain | None = None) -> ChainAnswer:
+def chain(inputs: ChainInputs, built: Chain | None = None, film: str | None = None,
+          initial: str = "relaxed") -> ChainAnswer | CreepAnswer:
     """The chain of ``inputs`` up its ramp and its blocks' flags; ``built``: the chain model already built
-    from these inputs (``softbot serve`` keeps them warm)."""
+    from these inputs (``softbot serve`` keeps them warm). With ``film`` (a creeping law's file, from
+    ``softbot material fit``) its bend in time along ``inputs.history`` instead (``creeping_chain``)."""
+    if film is not None:
+        return creeping_chain(inputs, film, initial)
     model = build_chain(inputs) if built is None else built
     r = sweep_chain(model, inputs.voltages, inputs.load, inputs.force)
     return ChainAnswer(inputs=inputs, chain=model, bend=r,
