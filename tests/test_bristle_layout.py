@@ -48,3 +48,12 @@ def test_pads_outboard_of_D_lower_the_on_pads_fundamental() -> None:
     assert out["f_rollers_hz"] == pytest.approx(bl.TARGET_HZ, abs=0.01)
     assert out["f_pads_hz"] < 0.93 * out["f_rollers_hz"]  # about 20 Hz: the appendix rocks about the pads
     assert out["pad_offset_m"] == pytest.approx(-0.015)
+
+
+def test_the_earlier_reading_of_eqs_10b_12b_puts_the_pads_outboard_and_lowers_the_fundamental() -> None:
+    # docs/bristle_robot.md (item 5) states what that reading gave: pads 15-25 mm outboard of D, and
+    # on them a fundamental of 16.97 Hz where rollers at D keep the identified 22.79 Hz
+    r = bl.paper_equations_reading()
+    assert r["f_rollers_hz"] == pytest.approx(bl.TARGET_HZ, abs=0.01)
+    assert -0.025 < r["pad_offset_m"] < -0.015
+    assert r["f_pads_hz"] == pytest.approx(16.97, abs=0.01)

@@ -26,7 +26,6 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import jax
@@ -332,24 +331,6 @@ def threaded(call: Callable[..., Any], arrays: tuple[Any, ...], batch_size: int 
             outs = list(pool.map(lambda c: jax.block_until_ready(call(*c)), chunks))
         out = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a), *outs)
     return out if len(chunks) * rows == n or not n else jax.tree_util.tree_map(lambda a: a[:n], out)
-
-
-@partial(jax.jit, static_argnames=("fn", "batch_size"))
-def _jit_batched(fn: Callable[..., Any], xs: tuple, batch_size: int) -> Any:
-    return batched(fn, *xs, batch_size=batch_size)
-
-
-def jit_batched(fn: Callable[..., Any], *xs: Any, batch_size: int = 1024) -> Any:
-    """``batched`` under ``jit``, ``fn`` and ``batch_size`` static: the outermost layer of a batched solve.
-
-    ``fn`` is part of the compilation key (JAX's own bounded cache), so it should be a module-level
-    function or a hashable value that passes every number it needs as an argument; a fresh closure
-    compiles anew on every call.
-
-    (Splitting the batch over one XLA CPU device per core with ``pmap`` ran 1.6x faster here, but a
-    4-block chain batch of 1024 then hung in XLA; softbot stays on one device until that is understood.)
-    """
-    return _jit_batched(fn, xs, batch_size)
 
 
 def minimize(energy: EnergyLike, x0: Array, args: tuple = (), solver: Solver | None = None) -> Equilibrium:

@@ -24,11 +24,6 @@ from softbot.analyses.gait_system import Prepared, batch_system
 from softbot.configuration import require_x64
 from softbot.errors import InputError
 
-
-def _observed(s: wk.WalkingState) -> tuple[Any, Any]:
-    return s.q, s.in_contact
-
-
 FULL_CYCLES = 10  # measured cycles whose whole state is kept (trajectories, the small-deflection check)
 
 

@@ -183,17 +183,6 @@ def fitted_vhb(model: str = "ogden1+2maxwell", starts: int = 4) -> tuple[ve.Visc
     return parse_model(r.model).build(jnp.asarray(r.values)), mf.fitted_range(curves)
 
 
-def from_params(path: str) -> tuple[ve.ViscoHyperelastic, dict[str, float]]:
-    """A ``PARAMS.toml`` of ``softbot material fit``: its law and fitted range (what ``film_dea`` takes)."""
-    from softbot.errors import InputError
-    from softbot.studies.materials.material_fit import load_params
-
-    f = load_params(path)
-    if not f.envelope:
-        raise InputError(f"{path}: {f.name}.fitted_range", "needed: the rates the law was fitted on")
-    return f.law(), f.envelope
-
-
 def shipped_curves() -> list[Any]:
     from importlib.resources import files
 
