@@ -218,3 +218,26 @@ def test_sweep_works_on_the_bristle_robot_frame_kind(cli, capsys):
     assert out["axes"] == {"payload": [0.0, 9.0]} and out["failed"] == [False, False]
     numeric = [k for k, v in out.items() if isinstance(v, list) and v and isinstance(v[0], float)]
     assert numeric  # the frame kind's own outputs, whatever they are, come back per point
+
+
+def test_an_unknown_output_is_refused_before_the_sweep_runs(monkeypatch, capsys, tmp_path):
+    """A typo in --output used to be refused only once every point was computed (minutes for a walk)."""
+    from softbot.interfaces.cli.main import main
+    from softbot.interfaces.cli.sweep import output_name
+    from softbot.robotfile.document import load_robot_file
+    from softbot.studies.engines import sweep as sw
+
+    def never(*args, **kwargs):
+        raise AssertionError("the sweep ran before --output was checked")
+
+    monkeypatch.setattr(sw, "run_sweep", never)
+    chain = EXAMPLE.parent / "finger_chain.toml"
+    out = tmp_path / "s.csv"
+    assert main(["sweep", str(chain), "--over", "voltage=1,2kV", "--output", "tip_q_mm", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--output" in err[0] and "tip_x_mm" in err[0]
+    assert not out.exists()
+    doc = load_robot_file(chain)
+    assert output_name(doc, "chain.tip_x") == "tip_x_mm"  # an alias, named as the result names it
+    peak = sw.parse_axis(doc, "voltage=1,2kV")
+    assert output_name(doc, "peak_voltage", peak) == "peak_voltage"  # what a peak search adds

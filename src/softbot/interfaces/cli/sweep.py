@@ -134,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
 
     axes = [sw.parse_axis(doc, item) for item in args.over]
     peak = sw.parse_axis(doc, args.peak_over) if args.peak_over else None
+    if args.output is not None:  # refused before any work, not after the sweep
+        args.output = output_name(doc, args.output, peak)
     spec = {"robot": doc, "over": args.over, "peak_over": args.peak_over, "peak_of": args.peak_of}
     store, chunk = open_store("sweep", args.out, spec, args.resume, axes, args.chunk)
     try:
@@ -144,12 +146,7 @@ def run(args: argparse.Namespace) -> int:
         from softbot.interfaces.sweep_store import interrupted
 
         return interrupted("sweep", len(store.finished()) if store is not None else 0, "points", store)
-    if args.output is not None and args.output not in result.outputs:  # a name fit knew it by: f1, walk.speed_mm_s
-        try:
-            args.output = check_kind_output(doc, args.output)
-        except (InputError, KeyError):
-            pass
-    if args.output is not None and args.output not in result.outputs:
+    if args.output is not None and args.output not in result.outputs:  # a family member past the robot's own
         raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
     from softbot.interfaces import writers
 
@@ -185,11 +182,18 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def check_kind_output(doc: dict[str, Any], name: str) -> str:
-    """The robot kind's own name for output ``name`` (an alias such as ``f1`` or ``chain.tip_x``)."""
+def output_name(doc: dict[str, Any], name: str, peak: Any = None) -> str:
+    """The sweep's name for ``--output`` ``name``: the robot kind's own (for an alias such as ``f1`` or
+    ``walk.speed_mm_s``), or what a ``--peak-over`` search adds (``peak_<axis>``, ``peak_at_edge``);
+    InputError naming ``--output`` where the robot has no such output."""
     from softbot.studies.kinds.registry import kind_of
 
-    return kind_of(doc).output(name).canonical(name)
+    if peak is not None and name in (f"peak_{peak.name}", "peak_at_edge"):
+        return name
+    try:
+        return kind_of(doc).output(name).canonical(name)
+    except InputError as exc:
+        raise InputError("--output", exc.message) from None
 
 
 def progress_bar(desc: str = "sweep", quiet: bool = False):  # type: ignore[no-untyped-def]
