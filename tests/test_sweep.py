@@ -241,3 +241,5 @@ def test_an_unknown_output_is_refused_before_the_sweep_runs(monkeypatch, capsys,
     assert output_name(doc, "chain.tip_x") == "tip_x_mm"  # an alias, named as the result names it
     peak = sw.parse_axis(doc, "voltage=1,2kV")
     assert output_name(doc, "peak_voltage", peak) == "peak_voltage"  # what a peak search adds
+    with pytest.raises(InputError, match="not recorded by a sweep point"):  # fit and design ask for it by name
+        output_name(load_robot_file(EXAMPLE), "modal_mass")

@@ -17,7 +17,7 @@ import numpy as np
 
 from softbot import validity
 from softbot.components import dea_block as blk
-from softbot.components.block_defaults import bend_quantities, envelope_inputs
+from softbot.components.block_defaults import PAPER_DEFAULTS, bend_quantities, envelope_inputs
 from softbot.results import Flag
 
 _tension = jax.jit(jax.vmap(blk.net_film_tension, in_axes=(0, 0, None)))
@@ -46,7 +46,7 @@ def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: f
         field = np.stack([np.asarray(_field(jnp.asarray(th[:, i]), jnp.asarray(v), p))
                           for i, p in enumerate(params)], axis=1)
     values["film_field"] = np.asarray(field, dtype=float)
-    values["breakdown_field"] = float(min(float(p.E_breakdown) for p in params))
+    values["breakdown_field"] = float(min({**PAPER_DEFAULTS, **b}["E_breakdown"] for b in blocks))
     values["film_tension"] = np.concatenate([np.asarray(_tension(jnp.asarray(th[:, i]), jnp.asarray(v), p))
                                              for i, p in enumerate(params)])
     return validity.BLOCKS.check(values)

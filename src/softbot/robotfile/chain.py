@@ -206,6 +206,7 @@ def read_chain(doc: dict[str, Any] | None, flags: dict[str, Any] | None = None) 
     values ids, phi, voltage, load, force, and sets, the ``--set`` texts by name) override the file's
     fields; every text is parsed here, each refusal naming its flag or field."""
     flags = {k: v for k, v in (flags or {}).items() if v is not None}
+    given_sets = parse_overrides(flags.get("sets", {}))  # first: a bad --set is refused before the file is read
     spec = _spec(doc)
     common = parse_overrides({k: _text(v) for k, v in spec.block.items()}, prefix="block.")
     ids: list[int] | None
@@ -224,7 +225,7 @@ def read_chain(doc: dict[str, Any] | None, flags: dict[str, Any] | None = None) 
                          f"{len(bases)} blocks; at most {MAX_CHAIN_BLOCKS}: the chain's equilibrium is compiled for "
                          "its length and the compile time grows faster than the length (64 blocks: about a minute "
                          "on 2 CPU cores; 200: past three minutes)")
-    sets = {**common, **parse_overrides(flags.get("sets", {}))}
+    sets = {**common, **given_sets}
     values = checked_blocks(bases, labels, sets)
     phi_text, phi_field = _pick(flags, "phi", spec.phi, "phi")
     phi = block_angles(phi_text, len(values), phi_field)

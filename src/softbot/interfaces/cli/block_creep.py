@@ -1,6 +1,8 @@
 """``softbot block ... --film PARAMS.toml``: a block whose film creeps, answering a voltage history in time.
 
-The options live here; ``cli/block.py`` only registers them and hands over when ``--film`` is given.
+The options and the answer's table live here: ``cli/block.py`` and ``cli/chain.py`` register the options,
+hand the film to their one entry (``studies.kinds.block.block``, ``studies.kinds.chain.chain``), which
+answers in time with it, and show that answer with ``show_creep`` / ``show_chain_creep``.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ def history_texts(args: argparse.Namespace) -> dict[str, Any] | None:
     """The voltage history's flags as typed, for the block's or chain's reader to read with the rest
     (``robotfile.chain.read_voltage_history``'s arguments); None without ``--film``, where a history's
     flag is refused (it would be ignored: the block answers its ``--voltage`` ramp)."""
-    if not args.film:
+    if args.film is None:
         given = [f for f in ("voltage_step", "voltage_ramp", "voltage_square", "duration", "period")
                  if getattr(args, f) is not None]
         if given:

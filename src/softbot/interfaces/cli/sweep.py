@@ -146,7 +146,8 @@ def run(args: argparse.Namespace) -> int:
         from softbot.interfaces.sweep_store import interrupted
 
         return interrupted("sweep", len(store.finished()) if store is not None else 0, "points", store)
-    if args.output is not None and args.output not in result.outputs:  # a family member past the robot's own
+    if args.output is not None and args.output not in result.outputs:  # one this robot has none of (theta5_deg of
+        # a 3-block chain, f_rayleigh_hz without a [rayleigh] table): known once its points are computed
         raise InputError("--output", f"no output {args.output!r}; outputs: {', '.join(result.outputs)}")
     from softbot.interfaces import writers
 
@@ -185,15 +186,24 @@ def run(args: argparse.Namespace) -> int:
 def output_name(doc: dict[str, Any], name: str, peak: Any = None) -> str:
     """The sweep's name for ``--output`` ``name``: the robot kind's own (for an alias such as ``f1`` or
     ``walk.speed_mm_s``), or what a ``--peak-over`` search adds (``peak_<axis>``, ``peak_at_edge``);
-    InputError naming ``--output`` where the robot has no such output."""
+    InputError naming ``--output`` where a sweep point records no such output (one the robot lacks, or
+    one only fit and design ask for by name)."""
     from softbot.studies.kinds.registry import kind_of
 
-    if peak is not None and name in (f"peak_{peak.name}", "peak_at_edge"):
+    added = (f"peak_{peak.name}", "peak_at_edge") if peak is not None else ()
+    if name in added:
         return name
+    kind = kind_of(doc)
+    recorded = ", ".join([o.name for o in kind.outputs if o.default] + list(added))
     try:
-        return kind_of(doc).output(name).canonical(name)
-    except InputError as exc:
-        raise InputError("--output", exc.message) from None
+        out = kind.output(name)
+    except InputError:
+        raise InputError("--output", f"the {kind.name} robot has no output {name!r}; a sweep records: "
+                                     f"{recorded}") from None
+    if not out.default:
+        raise InputError("--output", f"{name!r} is not recorded by a sweep point (fit and design ask for it by "
+                                     f"name); a sweep records: {recorded}")
+    return out.canonical(name)
 
 
 def progress_bar(desc: str = "sweep", quiet: bool = False):  # type: ignore[no-untyped-def]

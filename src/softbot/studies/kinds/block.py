@@ -1,6 +1,6 @@
 """``softbot block``'s robot-level entry: one DEA/NiTi block (Atia et al. 2024) up its voltage ramp
-under one tip load, the answer held against the block's validity envelope (``block``), as one
-``Result`` the command prints."""
+under one tip load, or with a creeping film along a voltage history in time, the answer held against the
+block's validity envelope (``block``), as one ``Result`` the command prints."""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """``softbot chain``'s robot-level entry: a chain of DEA/NiTi blocks (Atia et al. 2024) up its voltage ramp
-under a tip load or force, the answer held against every block's validity envelope (``chain``), as one
-``Result`` the command and ``softbot serve`` print."""
+under a tip load or force, or with a creeping film along a voltage history in time, the answer held
+against every block's validity envelope (``chain``), as one ``Result`` the command and ``softbot serve``
+print."""
 
 from __future__ import annotations
 
@@ -53,7 +54,8 @@ def chain(inputs: ChainInputs, built: Chain | None = None, film: str | None = No
           initial: str = "relaxed") -> ChainAnswer | CreepAnswer:
     """The chain of ``inputs`` up its ramp and its blocks' flags; ``built``: the chain model already built
     from these inputs (``softbot serve`` keeps them warm). With ``film`` (a creeping law's file, from
-    ``softbot material fit``) its bend in time along ``inputs.history`` instead (``creeping_chain``)."""
+    ``softbot material fit``) its bend in time along ``inputs.history`` instead (``creeping_chain``, which
+builds the chain with the film's law: ``built`` is not used then)."""
     if film is not None:
         return creeping_chain(inputs, film, initial)
     model = build_chain(inputs) if built is None else built
