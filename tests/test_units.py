@@ -116,3 +116,36 @@ def test_the_registry_is_made_once_when_threads_ask_for_it_at_once():
     for _ in range(3):
         out = subprocess.run([sys.executable, "-c", _RACE], capture_output=True, text=True, timeout=120)
         assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr
+
+
+def test_kept_unit_definitions_give_the_registry_pint_parses_and_a_broken_file_is_parsed_anew(tmp_path, monkeypatch):
+    """softbot.configure keeps pint's parsed definitions (units.keep_definitions): the registry loaded from
+    them reads quantities as the parsed one does, and a file another process left half-written is not an
+    error (pint writes its cache files in place)."""
+    from softbot import configuration, units
+
+    monkeypatch.setattr(units, "_DEFINITIONS", [])
+    units.keep_definitions(str(tmp_path))
+    parsed = units._new_registry()
+    kept = sorted(tmp_path.glob("*.pickle"))
+    assert kept, "no definitions were kept"
+    loaded = units._new_registry()
+    for f in kept:
+        f.write_bytes(f.read_bytes()[:40])  # half-written
+    (tmp_path / "mine.pickle").write_bytes(b"not pint's")
+    broken = units._new_registry()
+    assert [f.name for f in tmp_path.iterdir()] == ["mine.pickle"]  # pint's broken files gone, nothing else
+    anew = units._new_registry()
+    assert sorted(tmp_path.glob("*.pickle")) == sorted([*kept, tmp_path / "mine.pickle"])  # written anew
+    units.keep_definitions(None)
+    plain = units._new_registry()
+    for r in (parsed, loaded, broken, anew, plain):
+        assert r.Quantity("0.31 mm").to("m").magnitude == pytest.approx(3.1e-4, rel=1e-15)
+        assert r.Quantity("2.8 kV/um").to("V/m").magnitude == pytest.approx(2.8e9, rel=1e-15)
+        assert r.Quantity("9 g").to_base_units().magnitude == pytest.approx(9e-3, rel=1e-15)
+    # kept wherever the compile cache is, nowhere where there is none
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert configuration.units_dir(False) is None
+    assert configuration.units_dir(tmp_path / "jax") == str(tmp_path / "xdg" / "softbot" / "units")
+    monkeypatch.setenv("SOFTBOT_JAX_CACHE", "0")
+    assert configuration.units_dir() is None

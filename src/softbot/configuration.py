@@ -43,14 +43,31 @@ def cache_dir(compile_cache: str | os.PathLike[str] | bool | None = None) -> str
         if where == "0":
             return None
         if not where:
-            base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-            where = os.path.join(base, "softbot", "jax")
+            where = os.path.join(_cache_base(), "softbot", "jax")
     else:
         where = os.fspath(compile_cache)
+    return _made(where)
+
+
+def units_dir(compile_cache: str | os.PathLike[str] | bool | None = None) -> str | None:
+    """Where pint's parsed unit definitions are kept (``softbot.units.keep_definitions``):
+    ``$XDG_CACHE_HOME/softbot/units`` (``~/.cache/softbot/units``) wherever the compilation cache is, and
+    nowhere where there is none (``compile_cache`` False, ``SOFTBOT_JAX_CACHE=0``). They depend on pint's
+    definitions alone, so a compile cache moved elsewhere (a clean CI run's) need not move them."""
+    if cache_dir(compile_cache) is None:
+        return None
+    return _made(os.path.join(_cache_base(), "softbot", "units"))
+
+
+def _cache_base() -> str:
+    return os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+
+
+def _made(where: str) -> str | None:
     try:
         os.makedirs(where, exist_ok=True)
     except OSError:
-        return None  # an unwritable cache place costs compile time, not correctness
+        return None  # an unwritable cache place costs time, not correctness
     return where
 
 
@@ -58,7 +75,7 @@ def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | N
     """Set JAX for softbot, for the whole process: float64 (``x64``) and the persistent compilation
     cache (``compile_cache``: None = ``SOFTBOT_JAX_CACHE`` or ``~/.cache/softbot/jax``, False = none,
     or a directory), XLA's Eigen pool single-threaded (``single_threaded_eigen``) and XLA's CPU code made by
-    its loop emitters (``loop_emitters``). Does not import JAX;
+    its loop emitters (``loop_emitters``), and pint's parsed unit definitions kept (``units_dir``). Does not import JAX;
     applied when JAX is imported if it is not yet. Float64 and the cache are also put in the environment,
     for the processes this one starts (Dask workers: they share the cache, not only this process)."""
     settings: dict[str, Any] = {"jax_enable_x64": bool(x64)}
@@ -76,6 +93,9 @@ def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | N
             os.environ[name.upper()] = str(settings[name])
     single_threaded_eigen()
     loop_emitters()
+    from softbot import units
+
+    units.keep_definitions(units_dir(compile_cache))
     jax = sys.modules.get("jax")
     if jax is not None and hasattr(jax, "config"):
         _apply(jax, settings)

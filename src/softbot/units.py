@@ -62,8 +62,39 @@ def registry() -> pint.UnitRegistry:
     if not _REGISTRY:
         with _REGISTRY_LOCK:
             if not _REGISTRY:
-                _REGISTRY.append(_pint().UnitRegistry(autoconvert_offset_to_baseunit=True))
+                _REGISTRY.append(_new_registry())
     return _REGISTRY[0]
+
+
+_DEFINITIONS: list[str] = []  # the folder keep_definitions names (none: pint parses its definitions each time)
+
+
+def keep_definitions(folder: str | None) -> None:
+    """Keep pint's parsed unit definitions in ``folder`` (None: nowhere), for the registry made after this
+    call. ``softbot.configure`` calls it with ``configuration.units_dir``. Why: parsing pint's
+    definitions took 0.27 s of every command that reads a quantity (a refusal included), loading them
+    parsed 0.06 s (pint 0.25, 2-core machine)."""
+    _DEFINITIONS[:] = [] if folder is None else [folder]
+
+
+def _new_registry() -> pint.UnitRegistry:
+    pint = _pint()
+    if _DEFINITIONS:
+        try:
+            return pint.UnitRegistry(cache_folder=_DEFINITIONS[0], autoconvert_offset_to_baseunit=True)
+        except Exception:  # pint writes its cache files in place, not atomically: one half-written by a
+            _forget_definitions(_DEFINITIONS[0])  # process beside this one fails to load (UnpicklingError)
+    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+def _forget_definitions(folder: str) -> None:
+    """The files pint keeps in ``folder`` (named by a SHA-1 of what they hold) removed, so that the next
+    registry writes them anew; nothing else there is touched."""
+    from pathlib import Path
+
+    for f in Path(folder).glob("*"):
+        if re.fullmatch(r"[0-9a-f]{40}\.(pickle|json)", f.name):
+            f.unlink(missing_ok=True)
 
 
 def __getattr__(name: str) -> Any:
