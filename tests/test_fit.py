@@ -136,6 +136,18 @@ def test_targets_parse_units_and_default_to_the_written_precision() -> None:
         F.parse_target("22.79 Hz")
 
 
+def test_a_target_the_robots_kind_lacks_is_refused_among_its_own_outputs() -> None:
+    from softbot.studies.kinds.registry import KINDS
+
+    chain = KINDS["chain"]
+    assert F.parse_target("theta1_deg=10 deg", chain).value == pytest.approx(math.radians(10))
+    with pytest.raises(InputError, match=r"the chain robot has no output 'f_one'; outputs: theta\{j\}_deg") as e:
+        F.parse_target("f_one=22.79 Hz", chain)
+    assert "speed_mm_s" not in str(e.value)  # only the chain's own outputs are listed
+    with pytest.raises(InputError, match="'f1' is an output of a frame robot .*this robot file is a chain robot"):
+        F.parse_target("f1=22.79 Hz", chain)
+
+
 def test_walk_outputs_are_a_kind_not_a_dependency(monkeypatch) -> None:
     info = F.output_info("walk.speed_mm_s")
     assert info.group == "walker" and info.name == "speed_mm_s" and info.unit == "mm/s"

@@ -54,8 +54,10 @@ def units_dir(compile_cache: str | os.PathLike[str] | bool | None = None) -> str
     ``$XDG_CACHE_HOME/softbot/units`` (``~/.cache/softbot/units``) wherever the compilation cache is, and
     nowhere where there is none (``compile_cache`` False, ``SOFTBOT_JAX_CACHE=0``). They depend on pint's
     definitions alone, so a compile cache moved elsewhere (a clean CI run's) need not move them."""
-    if cache_dir(compile_cache) is None:
-        return None
+    return None if cache_dir(compile_cache) is None else _units_place()
+
+
+def _units_place() -> str | None:
     return _made(os.path.join(_cache_base(), "softbot", "units"))
 
 
@@ -95,7 +97,7 @@ def configure(x64: bool = True, compile_cache: str | os.PathLike[str] | bool | N
     loop_emitters()
     from softbot import units
 
-    units.keep_definitions(units_dir(compile_cache))
+    units.keep_definitions(None if where is None else _units_place())  # units_dir's rule, the cache resolved once
     jax = sys.modules.get("jax")
     if jax is not None and hasattr(jax, "config"):
         _apply(jax, settings)

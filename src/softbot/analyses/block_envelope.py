@@ -24,6 +24,10 @@ _tension = jax.jit(jax.vmap(blk.net_film_tension, in_axes=(0, 0, None)))
 _field = jax.jit(jax.vmap(blk.field_in_film, in_axes=(0, 0, None)))
 
 
+# the envelope's input quantities an answer is held against, one value per block
+_PER_BLOCK = ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction")
+
+
 def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: float | np.ndarray,
                 theta: np.ndarray, field: np.ndarray | None = None, film: bool = True) -> tuple[Flag, ...]:
     """Flags of one answer: ``blocks`` the SI values of each block (base to tip), ``theta`` (K,) for one
@@ -51,6 +55,3 @@ def block_flags(blocks: Sequence[dict[str, float]], voltage: np.ndarray, load: f
                                              for i, p in enumerate(params)])
     return validity.BLOCKS.check(values)
 
-
-# the envelope's input quantities an answer is held against, one value per block
-_PER_BLOCK = ("rod_diameter", "free_length", "lambda1", "lambda2", "slenderness", "cap_fraction")

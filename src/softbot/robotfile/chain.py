@@ -120,6 +120,11 @@ class ChainInputs:
     force: np.ndarray | None  # (3,) N, tip force in the base frame
     history: VoltageHistory | None = None  # --film: the voltage history the chain answers in time
 
+    @property
+    def label(self) -> str:
+        """How a table or plot names the chain: its design IDs, else its file's name, else "custom"."""
+        return ",".join(map(str, self.ids)) if self.ids is not None else (self.name or "custom")
+
 
 @dataclass(frozen=True)
 class GripperInputs:

@@ -76,7 +76,7 @@ def show_chain_creep(args: argparse.Namespace, answer: Any, c: Any) -> None:
 
     history = c.history
     r = answer.creep
-    label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
+    label = c.label
     title = f"chain {label} with film {answer.film} ({answer.model}), {history.kind} to {history.amplitude / 1e3:g} kV"
     if args.plot:
         _plot(args.plot, r, title)

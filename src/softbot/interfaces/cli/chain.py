@@ -74,7 +74,7 @@ def _show(args: argparse.Namespace, c: Any, a: Any) -> None:
     from softbot.components.dea_block import G
 
     r = a.bend
-    label = ",".join(map(str, c.ids)) if c.ids is not None else (c.name or "custom")
+    label = c.label
     if args.plot:
         from softbot.interfaces.plots import plot_chain
 

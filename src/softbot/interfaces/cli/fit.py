@@ -68,7 +68,10 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and args.out is None:
         raise InputError("--resume", "needs --out: the interrupted run's evaluations are kept beside its output")
     doc = with_values(load_robot_file(args.robot), parse_sets(args.set))
-    targets = [parse_target(t) for t in args.target]
+    from softbot.studies.kinds.registry import kind_of
+
+    kind = kind_of(doc)
+    targets = [parse_target(t, kind) for t in args.target]  # a name refused among this robot's outputs
     store = None
     if args.out is not None:
         from softbot.interfaces.sweep_store import SweepStore

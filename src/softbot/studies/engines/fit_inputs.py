@@ -14,7 +14,7 @@ from typing import Any
 from softbot.errors import InputError
 from softbot.robotfile.document import resolve_name, with_values
 from softbot.robotfile.frame_robot import load as load_frame_robot
-from softbot.studies.kinds.registry import kind_of, output_named
+from softbot.studies.kinds.registry import Kind, kind_of, output_named
 from softbot.units import Q_, SI_UNITS, parse_quantity
 
 
@@ -37,10 +37,29 @@ class OutputInfo:
         return ""
 
 
-def output_info(name: str) -> OutputInfo:
-    """What an output name (or alias) means, from the registry of kinds (InputError for an unknown one)."""
-    kind, o = output_named(name)
+def output_info(name: str, kind: Kind | None = None) -> OutputInfo:
+    """What an output name (or alias) means, from the registry of kinds, or from the robot file's
+    ``kind`` where it is known (InputError for an unknown one, naming that kind's outputs)."""
+    if kind is None:
+        kind, o = output_named(name)
+    else:
+        check_output(kind, name)
+        o = kind.output(name)
     return OutputInfo(kind.name, o.unit, o.description, o.canonical(name))
+
+
+def check_output(kind: Kind, name: str) -> None:
+    """``name`` an output of the robot file's ``kind``; else InputError naming ``--target``: the kind
+    that has it, or (none has) this kind's outputs."""
+    if any(o.matches(name) for o in kind.outputs):
+        return
+    try:
+        other, _ = output_named(name)
+    except InputError:
+        kind.output(name)  # raises, listing this kind's outputs
+        raise
+    raise InputError("--target", f"{name!r} is an output of a {other.name} robot ({other.description}); "
+                     f"this robot file is a {kind.name} robot")
 
 
 # the outputs with exact derivatives (jacobian_implicit): the modes and the static drive
@@ -70,10 +89,7 @@ def evaluate(doc: dict[str, Any], names: Sequence[str]) -> dict[str, float]:
     unit (``theta1_deg`` in rad, ``speed_mm_s`` in m/s)."""
     kind = kind_of(doc)
     for n in names:
-        other, _ = output_named(n)
-        if not any(o.matches(n) for o in kind.outputs):
-            raise InputError("--target", f"{n!r} is an output of a {other.name} robot ({other.description}); "
-                             f"this robot file is a {kind.name} robot")
+        check_output(kind, n)
     out = kind.evaluate(doc, names)
     res: dict[str, float] = {}
     for n in names:
@@ -145,12 +161,14 @@ def _default_sigma(text: str, value_si: float) -> float:
     return abs(value_si) * 0.5 * 10.0 ** (exp - decimals) / abs(number)
 
 
-def parse_target(text: str) -> Target:
+def parse_target(text: str, kind: Kind | None = None) -> Target:
+    """A ``--target`` text, ``name=value unit [± sigma unit]``; with the robot file's ``kind``, a name
+    that kind has no output of is refused naming its own outputs (without it, every kind's)."""
     field_ = f"--target {text}"
     if "=" not in text:
         raise InputError("--target", f"{text!r} must be NAME=VALUE with a unit, e.g. 'f1=22.79 Hz'")
     name, rhs = (s.strip() for s in text.split("=", 1))
-    info = output_info(name)
+    info = output_info(name, kind)
     parts = _SPLIT.split(rhs)
     if len(parts) > 2:
         raise InputError(field_, "give at most one uncertainty: 'VALUE unit ± SIGMA unit'")
