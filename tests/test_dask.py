@@ -166,8 +166,14 @@ def test_a_running_scheduler_and_the_design_exploration(executor: DaskExecutor) 
         assert other is not None and other.client is not executor.client
         _same(ref, sw.run_sweep(doc, _axes(doc), chunk=5, executor=other))
     free = [dr.parse_free(doc, "mass_x=30:70mm")]
-    a = dr.design(doc, "f1_hz", free, [], maximize=False, samples=4, starts=1, max_evals=12)
-    b = dr.design(doc, "f1_hz", free, [], maximize=False, samples=4, starts=1, max_evals=12, executor=executor,
-                  chunk=1)
+    a = dr.design(doc, "f1_hz", free, [], maximize=False, samples=4, starts=2, max_evals=12)
+    b = dr.design(doc, "f1_hz", free, [], maximize=False, samples=4, starts=2, max_evals=12, executor=executor,
+                  chunk=1)  # the two refinements run on the workers too, side by side
     _same(a.landscape, b.landscape)
-    assert a.optimum == b.optimum and a.value == b.value
+    # a worker's round-off (tests/roundoff.py) may turn a simplex another way at a near-tie, so the searches
+    # agree to their own stopping size (XATOL of the 40 mm range), not bit for bit
+    assert len(b.refinements) == 2 and [r.start for r in a.refinements] == [r.start for r in b.refinements]
+    for ra, rb in zip(a.refinements, b.refinements, strict=True):
+        assert rb.end == pytest.approx(ra.end, abs=2 * dr.XATOL * 0.04)
+    assert a.optimum == pytest.approx(b.optimum, abs=2 * dr.XATOL * 0.04)
+    assert b.value == pytest.approx(a.value, rel=1e-9)

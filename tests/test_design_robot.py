@@ -49,6 +49,26 @@ def test_design_matches_the_dense_sweeps_best(doc: dict) -> None:
     assert ds["f1_hz"].shape == (6, 3) and ds.attrs["softbot"] == "design" and ds.attrs["converged"] == 1
 
 
+def test_the_refinements_run_on_the_executor_and_answer_as_in_process(doc: dict) -> None:
+    from softbot.studies.engines.sweep import InProcess
+
+    class Backwards(InProcess):  # an executor whose tasks finish last-given first, recording what it ran
+        ran: list[str] = []
+
+        def map_chunks(self, fn, args, parts):  # type: ignore[no-untyped-def]
+            self.ran.append(fn.__name__)
+            return reversed(list(super().map_chunks(fn, args, parts)))
+
+    free, choose = [dr.parse_free(doc, "mass_x=20:80mm")], [dr.parse_choice(doc, "thickness=0.8,1mm")]
+    a = dr.design(doc, "f1_hz", free, choose, maximize=False, samples=5, starts=3, max_evals=15)
+    ex = Backwards()
+    b = dr.design(doc, "f1_hz", free, choose, maximize=False, samples=5, starts=3, max_evals=15, executor=ex)
+    assert ex.ran == ["refine_start"], "the three starts are one batch of the executor's tasks"
+    assert len(b.refinements) == 3 and b.refinements == a.refinements, "in start order, whatever finished first"
+    assert (b.optimum, b.value, b.evaluations) == (a.optimum, a.value, a.evaluations)
+    assert a.refinements[0].start != a.refinements[1].start
+
+
 def test_an_optimum_on_the_range_edge_is_flagged(doc: dict) -> None:
     for maximize, edge in ((False, 0.8e-3), (True, 1.2e-3)):
         res = dr.design(doc, "f1_hz", [dr.parse_free(doc, "thickness=0.8:1.2mm")], [], maximize=maximize,

@@ -37,26 +37,42 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_output_options(p)
     from softbot.interfaces.cli.block_creep import add_creep_options
 
-    add_creep_options(p)
+    add_creep_options(p, run_in_time)  # --film: run_in_time is the command's run
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """``softbot block``: the block up its ``--voltage`` ramp (with ``--film``, ``run_in_time`` runs)."""
     check_png_path(args.plot)
-    sets = parse_sets(args.set)
+    from softbot.interfaces.cli.block_creep import refuse_history
+
+    refuse_history(args)
+    from softbot.robotfile.chain import read_block
+
+    inputs = read_block(_given(args), parse_sets(args.set), args.voltage, args.load)
+    from softbot.studies.kinds.block import block  # the compute layers, once the input is accepted
+
+    answer = block(inputs)
+    _show(args, answer)
+    return 0
+
+
+def run_in_time(args: argparse.Namespace) -> int:
+    """``softbot block ... --film PARAMS.toml``: the block with its creeping film along the voltage history."""
+    check_png_path(args.plot)
     from softbot.interfaces.cli.block_creep import history_texts, show_creep
     from softbot.robotfile.chain import read_block
 
-    history = history_texts(args)  # None without --film (a history's flag is then refused)
-    inputs = read_block({"D": args.D, "L": args.L, "lambda1": args.lambda1}, sets, args.voltage, args.load, history)
-    from softbot.studies.kinds.block import BlockAnswer, block  # the compute layers, once the input is accepted
+    inputs = read_block(_given(args), parse_sets(args.set), args.voltage, args.load, history_texts(args))
+    from softbot.studies.kinds.block import creeping_block  # the compute layers, once the input is accepted
 
-    answer = block(inputs, args.film, initial=args.film_state)  # with --film, in time (cli/block_creep.py)
-    if isinstance(answer, BlockAnswer):
-        _show(args, answer)
-    else:
-        show_creep(args, answer, inputs.history)
+    answer = creeping_block(inputs, args.film, initial=args.film_state)
+    show_creep(args, answer, inputs.history)
     return 0
+
+
+def _given(args: argparse.Namespace) -> dict[str, str]:
+    return {"D": args.D, "L": args.L, "lambda1": args.lambda1}
 
 
 def _show(args: argparse.Namespace, answer: Any) -> None:

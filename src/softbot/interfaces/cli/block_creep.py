@@ -1,21 +1,41 @@
-"""``softbot block ... --film PARAMS.toml``: a block whose film creeps, answering a voltage history in time.
+"""``softbot block|chain ... --film PARAMS.toml``: a block or chain whose film creeps, answering a voltage
+history in time.
 
-The options and the answer's table live here: ``cli/block.py`` and ``cli/chain.py`` register the options,
-hand the film to their one entry (``studies.kinds.block.block``, ``studies.kinds.chain.chain``), which
-answers in time with it, and show that answer with ``show_creep`` / ``show_chain_creep``.
+The options and the answer's tables live here. ``--film`` selects the command's run that answers in time
+(``cli/block.py:run_in_time``, ``cli/chain.py:run_in_time``, each calling its kind's creeping entry,
+``studies.kinds.block.creeping_block`` / ``studies.kinds.chain.creeping_chain``), in place of its run up
+the ``--voltage`` ramp: one analysis per run, chosen when the options are parsed.
 """
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from typing import Any
 
 from softbot.interfaces.cli.common import print_result
 
+_HISTORY = ("voltage_step", "voltage_ramp", "voltage_square", "duration", "period")
 
-def add_creep_options(p: argparse.ArgumentParser) -> None:
+
+class _SelectsRun(argparse.Action):
+    """``--film``: keeps the file and makes the command's run the one that answers in time."""
+
+    def __init__(self, *args: Any, run: Callable[[argparse.Namespace], int], **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.run = run
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        setattr(namespace, self.dest, values)
+        namespace.func = self.run
+
+
+def add_creep_options(p: argparse.ArgumentParser, run_in_time: Callable[[argparse.Namespace], int]) -> None:
+    """The creep options; ``--film`` selects ``run_in_time`` as the command's run."""
     g = p.add_argument_group("creep (a viscohyperelastic film, from softbot material fit)")
-    g.add_argument("--film", metavar="PARAMS.toml", help="the film's fitted law: the block then answers in time")
+    g.add_argument("--film", metavar="PARAMS.toml", action=_SelectsRun, run=run_in_time,
+                   help="the film's fitted law: the block then answers in time")
     g.add_argument("--voltage-step", metavar="V", help="a step to V at t = 0 (e.g. 2kV)")
     g.add_argument("--voltage-ramp", metavar="V", help="a ramp from 0 to V over --duration")
     g.add_argument("--voltage-square", metavar="V", help="a square wave 0/V of --period (first half on)")
@@ -26,20 +46,20 @@ def add_creep_options(p: argparse.ArgumentParser) -> None:
                    help="relaxed (default): the film has sat at 0 V long enough to relax; fresh: stretched at t = 0")
 
 
-def history_texts(args: argparse.Namespace) -> dict[str, Any] | None:
-    """The voltage history's flags as typed, for the block's or chain's reader to read with the rest
-    (``robotfile.chain.read_voltage_history``'s arguments); None without ``--film``, where a history's
-    flag is refused (it would be ignored: the block answers its ``--voltage`` ramp)."""
-    if args.film is None:
-        given = [f for f in ("voltage_step", "voltage_ramp", "voltage_square", "duration", "period")
-                 if getattr(args, f) is not None]
-        if given:
-            from softbot.errors import InputError
+def refuse_history(args: argparse.Namespace) -> None:
+    """A voltage history's flag given without ``--film`` refused (it would be ignored: the block answers
+    its ``--voltage`` ramp)."""
+    given = [f for f in _HISTORY if getattr(args, f) is not None]
+    if given:
+        from softbot.errors import InputError
 
-            flag = "--" + given[0].replace("_", "-")
-            raise InputError(flag, "a voltage history needs the film's creeping law: --film PARAMS.toml "
-                                   "(softbot material fit writes one); without it the block answers --voltage")
-        return None
+        raise InputError("--" + given[0].replace("_", "-"), "a voltage history needs the film's creeping law: "
+                         "--film PARAMS.toml (softbot material fit writes one); without it the block answers --voltage")
+
+
+def history_texts(args: argparse.Namespace) -> dict[str, Any]:
+    """The voltage history's flags as typed, for the block's or chain's reader to read with the rest
+    (``robotfile.chain.read_voltage_history``'s arguments)."""
     return {"texts": {k: getattr(args, f"voltage_{k}") for k in ("step", "ramp", "square")},
             "duration": args.duration, "period": args.period, "steps": args.steps}
 

@@ -37,17 +37,41 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_device_option(p)
     from softbot.interfaces.cli.block_creep import add_creep_options
 
-    add_creep_options(p)  # --film: the chain answers a voltage history in time (analyses.chain_creep)
+    add_creep_options(p, run_in_time)  # --film: run_in_time is the command's run (analyses.chain_creep)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """``softbot chain``: the chain up its ``--voltage`` ramp (with ``--film``, ``run_in_time`` runs)."""
+    from softbot.interfaces.cli.block_creep import refuse_history
+
+    refuse_history(args)
+    c = _read(args, None)
+    from softbot.studies.kinds.chain import chain  # the compute layers, once the input is accepted
+
+    answer = chain(c)
+    _show(args, c, answer)
+    return 0
+
+
+def run_in_time(args: argparse.Namespace) -> int:
+    """``softbot chain ... --film PARAMS.toml``: the chain with its creeping films along the voltage history."""
+    from softbot.interfaces.cli.block_creep import history_texts, show_chain_creep
+
+    c = _read(args, history_texts(args))
+    from softbot.studies.kinds.chain import creeping_chain  # the compute layers, once the input is accepted
+
+    answer = creeping_chain(c, args.film, initial=args.film_state)
+    show_chain_creep(args, answer, c)
+    return 0
+
+
+def _read(args: argparse.Namespace, history: dict[str, Any] | None) -> Any:
+    """The chain the file and flags give (``robotfile.chain.read_chain``), with ``history`` (--film's)."""
     select_device(args.device)
     check_png_path(args.plot)
-    from softbot.interfaces.cli.block_creep import history_texts, show_chain_creep
     from softbot.robotfile.chain import read_chain
 
-    history = history_texts(args)  # None without --film (a history's flag is then refused)
     flags = {"ids": args.ids, "phi": args.phi, "voltage": args.voltage, "load": args.load, "force": args.force,
              "sets": parse_sets(args.set), "history": history}
     if args.robot is None:
@@ -56,15 +80,7 @@ def run(args: argparse.Namespace) -> int:
         doc = None
     else:
         doc = load_robot_file(args.robot)
-    c = read_chain(doc, flags)
-    from softbot.studies.kinds.chain import ChainAnswer, chain  # the compute layers, once the input is accepted
-
-    a = chain(c, film=args.film, initial=args.film_state)  # with --film, in time (cli/block_creep.py)
-    if isinstance(a, ChainAnswer):
-        _show(args, c, a)
-    else:
-        show_chain_creep(args, a, c)
-    return 0
+    return read_chain(doc, flags)
 
 
 def _show(args: argparse.Namespace, c: Any, a: Any) -> None:

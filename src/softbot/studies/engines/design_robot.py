@@ -35,6 +35,7 @@ from softbot.robotfile.document import with_values
 from softbot.studies.engines.sweep import (
     Axis,
     Executor,
+    InProcess,
     KindOutputs,
     PointStore,
     SweepResult,
@@ -224,24 +225,17 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
     finite = np.isfinite(vals)
     order = np.argsort(np.where(finite, sign * vals, np.inf), axis=None, kind="stable")
     nf = len(free)
-    cache: dict[tuple[Any, ...], float] = {}  # a bounded simplex revisits points on the box's faces
-    computed = [0]
-
-    def objective_at(x_si: np.ndarray, choice: tuple[int, ...]) -> float:
-        key = (tuple(float(v) for v in x_si), choice)
-        if key not in cache:
-            computed[0] += 1
-            cache[key] = _value(ev, _document(doc, free, choices, x_si, choice), objective)
-        return cache[key]
-
-    refinements: list[Refinement] = []
-    for flat in order[: min(starts, int(finite.sum()))]:
+    starts_at: list[tuple[int, tuple[float, ...], tuple[int, ...], float]] = []
+    for k, flat in enumerate(order[: min(starts, int(finite.sum()))]):
         idx = np.unravel_index(int(flat), vals.shape)
-        x0 = np.array([float(si_values(a)[i]) for a, i in zip(grid_axes, idx[:nf], strict=True)])
-        choice = tuple(int(i) for i in idx[nf:])
-        cache[(tuple(float(v) for v in x0), choice)] = float(vals[idx])
-        refinements.append(_refine(free, x0, choice, functools.partial(_signed, objective_at, sign, choice),
-                                   sign, samples, max_evals))
+        x0 = tuple(float(si_values(a)[i]) for a, i in zip(grid_axes, idx[:nf], strict=True))
+        starts_at.append((k, x0, tuple(int(i) for i in idx[nf:]), float(vals[idx])))
+    # each start one task of the exploration's executor (side by side on --workers), in start order after
+    done = sorted((executor or InProcess()).map_chunks(
+        refine_start, (doc, free, choices, ev, objective, sign, samples, max_evals), starts_at),
+        key=lambda d: d[0])
+    refinements = [r for _, r, _ in done]
+    computed = sum(n for _, _, n in done)
     best = min(refinements, key=lambda r: sign * r.value)
     x_best = np.array(best.end)
     outputs = ev.point(_document(doc, free, choices, x_best, best.choice))  # the verification, afresh
@@ -259,9 +253,31 @@ def design(doc: dict[str, Any], objective: str, free: list[Free], choices: list[
         robot=land.robot, objective=objective, sense="maximize" if maximize else "minimize", free=free,
         choices=choices, optimum={f.name: float(x) for f, x in zip(free, x_best, strict=True)},
         chosen={c.name: i for c, i in zip(choices, best.choice, strict=True)}, value=value, outputs=outputs,
-        landscape=land, refinements=refinements, evaluations=int(vals.size + computed[0] + 2),  # + probe, check
+        landscape=land, refinements=refinements, evaluations=int(vals.size + computed + 2),  # + probe, check
         converged=bool(best.converged and math.isfinite(value)), flags=tuple(flags), method=method,
     )
+
+
+def refine_start(doc: dict[str, Any], free: list[Free], choices: list[Axis], ev: KindOutputs, objective: str,
+                 sign: float, samples: int, max_evals: int,
+                 start: tuple[int, tuple[float, ...], tuple[int, ...], float]) -> tuple[int, Refinement, int]:
+    """One refinement (``_refine``) from ``start`` = (its number, the grid point in SI, the choices'
+    indices, the objective there): what one executor task computes (module level, so a Dask worker can
+    run it). Returns the number, the refinement and how many designs it evaluated. Each start keeps its
+    own memory of the points it evaluated (a bounded simplex revisits points on the box's faces), so
+    the answer is the same wherever the starts run."""
+    k, x0, choice, v0 = start
+    cache: dict[tuple[float, ...], float] = {x0: v0}
+
+    def objective_at(x_si: np.ndarray, choice_: tuple[int, ...]) -> float:
+        key = tuple(float(v) for v in x_si)
+        if key not in cache:
+            cache[key] = _value(ev, _document(doc, free, choices, x_si, choice_), objective)
+        return cache[key]
+
+    r = _refine(free, np.array(x0), choice, functools.partial(_signed, objective_at, sign, choice), sign, samples,
+                max_evals)
+    return k, r, len(cache) - 1
 
 
 def _landscape_values(land: Any, objective: str, goal: str) -> np.ndarray:

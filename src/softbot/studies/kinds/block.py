@@ -1,6 +1,7 @@
-"""``softbot block``'s robot-level entry: one DEA/NiTi block (Atia et al. 2024) up its voltage ramp
-under one tip load, or with a creeping film along a voltage history in time, the answer held against the
-block's validity envelope (``block``), as one ``Result`` the command prints."""
+"""``softbot block``'s robot-level entries: one DEA/NiTi block (Atia et al. 2024) up its voltage ramp
+under one tip load (``block``), or with a creeping film along a voltage history in time
+(``creeping_block``, ``softbot block --film``), the answer held against the block's validity envelope,
+as one ``Result`` the command prints."""
 
 from __future__ import annotations
 
@@ -42,12 +43,9 @@ class BlockAnswer(Answer):
         })}
 
 
-def block(inputs: BlockInputs, film: str | None = None, initial: str = "relaxed") -> BlockAnswer | CreepAnswer:
-    """The block of ``inputs`` up its ramp (continuation through its folds) and its flags; with ``film``
-    (a creeping law's file, from ``softbot material fit``) its bend in time along ``inputs.history``
-    instead (``creeping_block``)."""
-    if film is not None:
-        return creeping_block(inputs, film, initial)
+def block(inputs: BlockInputs) -> BlockAnswer:
+    """The block of ``inputs`` up its ramp (continuation through its folds) and its flags (with a
+    creeping film, in time instead: ``creeping_block``)."""
     r = sweep_block(make_block(inputs.values), inputs.voltages, inputs.load)
     flags = block_flags([inputs.values], r.voltage, inputs.load, r.theta, r.field)
     return BlockAnswer(inputs=inputs, bend=r, flags=flags)

@@ -1,7 +1,7 @@
-"""``softbot chain``'s robot-level entry: a chain of DEA/NiTi blocks (Atia et al. 2024) up its voltage ramp
-under a tip load or force, or with a creeping film along a voltage history in time, the answer held
-against every block's validity envelope (``chain``), as one ``Result`` the command and ``softbot serve``
-print."""
+"""``softbot chain``'s robot-level entries: a chain of DEA/NiTi blocks (Atia et al. 2024) up its voltage
+ramp under a tip load or force (``chain``), or with a creeping film along a voltage history in time
+(``creeping_chain``, ``softbot chain --film``), the answer held against every block's validity envelope,
+as one ``Result`` the command and ``softbot serve`` print."""
 
 from __future__ import annotations
 
@@ -50,14 +50,10 @@ class ChainAnswer(Answer):
         })}
 
 
-def chain(inputs: ChainInputs, built: Chain | None = None, film: str | None = None,
-          initial: str = "relaxed") -> ChainAnswer | CreepAnswer:
+def chain(inputs: ChainInputs, built: Chain | None = None) -> ChainAnswer:
     """The chain of ``inputs`` up its ramp and its blocks' flags; ``built``: the chain model already built
-    from these inputs (``softbot serve`` keeps them warm). With ``film`` (a creeping law's file, from
-    ``softbot material fit``) its bend in time along ``inputs.history`` instead (``creeping_chain``, which
-builds the chain with the film's law: ``built`` is not used then)."""
-    if film is not None:
-        return creeping_chain(inputs, film, initial)
+    from these inputs (``softbot serve`` keeps them warm). With a creeping film, in time instead:
+    ``creeping_chain``."""
     model = build_chain(inputs) if built is None else built
     r = sweep_chain(model, inputs.voltages, inputs.load, inputs.force)
     return ChainAnswer(inputs=inputs, chain=model, bend=r,
