@@ -10,7 +10,8 @@ Two stages, both through the one sweep (``softbot.studies.engines.sweep``):
 2. **refinement**: from the ``starts`` best grid points (each with its choices fixed), a bounded
    derivative-free search over the free fields (SciPy Nelder-Mead in the unit box of the ranges, the
    first simplex one grid step wide): the outputs need not be differentiable (a walk's speed is a
-   time-stepped contact simulation). The best refined point is then **verified**: evaluated afresh by
+   time-stepped contact simulation), each start one task of the exploration's executor (side by side on
+   a Dask cluster). The best refined point is then **verified**: evaluated afresh by
    the kind's point evaluation (a walk, for a walking robot), and its outputs reported.
 
 The answer is honest about itself: ``converged`` is the winning search's own convergence, and flags say
