@@ -166,6 +166,18 @@ def test_the_emitters_flag_is_given_only_to_a_measured_jaxlib(monkeypatch):
     assert loop_emitters("0.10.2") is True and os.environ["XLA_FLAGS"] == f"{F}=true"
 
 
+def test_the_installed_jaxlib_is_read_without_importing_it_or_package_metadata():
+    from importlib.metadata import version
+
+    from softbot.configuration import installed_jaxlib
+
+    assert installed_jaxlib() == version("jaxlib")
+    # softbot --help configures too: importlib.metadata alone cost it 50 ms of its 0.2 s
+    out = _fresh("import sys\nfrom softbot.configuration import installed_jaxlib\ninstalled_jaxlib()\n"
+                 "out = sorted(m for m in sys.modules if m in ('jaxlib', 'importlib.metadata'))")
+    assert out == []
+
+
 def test_configure_then_a_jax_submodule_import_still_configures(tmp_path):
     out = _fresh("import softbot\nsoftbot.configure(compile_cache=False)\nfrom jax import numpy as jnp\n"
                  "out = str((jnp.ones(1) / 3).dtype)", env=_no_x64_env(tmp_path))

@@ -141,7 +141,11 @@ def loop_emitters(jaxlib_version: str | None = None) -> bool:
 
     Why: XLA's CPU fusion emitters (its default now) take far longer to compile softbot's large programs
     (a chain's Newton solve, the walking engine's run) than the loop emitters before them, and the code
-    they make runs no faster. Measured on a 2-core machine, jaxlib 0.10.2, a fresh compile cache each
+    they make runs no faster there. It does run faster in one engine: ``analyses.stickslip`` (no command
+    uses it; ``benchmarks/run.py stickslip``) made 900-1020x its SciPy reference with the fusion emitters
+    against 700-710x with the loop emitters (two runs each way, alternating, 2026-12-25), so a user of
+    that engine may set ``XLA_FLAGS=--xla_cpu_use_fusion_emitters=true`` (kept: see below).
+    Measured on a 2-core machine, jaxlib 0.10.2, a fresh compile cache each
     time, 54 tests (test_design, test_energy, test_bristle_robot) run twice each way: 316 and 312 s with
     the fusion emitters, 235 and 232 s with the loop emitters; XLA's compile time in the first pair 320 →
     185 s (the walking program 8.8 → 6.0 s a batch shape, a chain table's solve 4.3 → 1.8 s).
@@ -152,15 +156,33 @@ def loop_emitters(jaxlib_version: str | None = None) -> bool:
     mm/s, its half-step check 1.7 %); the test command's other-arithmetic pass runs with the fusion
     emitters (the Makefile's ``OTHER_ARITHMETIC``), so a test that held under one of them only would fail there."""
     if jaxlib_version is None:
-        from importlib.metadata import PackageNotFoundError, version
-
-        try:
-            jaxlib_version = version("jaxlib")
-        except PackageNotFoundError:  # not installed as a distribution: XLA's default
-            jaxlib_version = ""
+        jaxlib_version = installed_jaxlib()
     if jaxlib_version.startswith(EMITTERS_MEASURED):
         _add_xla_flag(EMITTERS_FLAG, "false")
     return EMITTERS_FLAG in os.environ.get("XLA_FLAGS", "")
+
+
+def installed_jaxlib() -> str:
+    """The installed jaxlib's version ("" where it is not installed as a distribution), read from its
+    ``jaxlib-VERSION.dist-info`` folder beside the package (the wheel's standard name), so that neither
+    jaxlib nor ``importlib.metadata`` is imported: the latter alone cost ``softbot --help`` 50 ms of its
+    0.2 s. Anything else installed is asked of ``importlib.metadata``."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("jaxlib")  # finds, does not import
+    if spec is None:
+        return ""
+    for where in spec.submodule_search_locations or ():
+        site = os.path.dirname(where)
+        found = [n for n in os.listdir(site) if n.startswith("jaxlib-") and n.endswith(".dist-info")]
+        if len(found) == 1:
+            return found[0][len("jaxlib-"):-len(".dist-info")]
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("jaxlib")
+    except PackageNotFoundError:  # not installed as a distribution: XLA's default
+        return ""
 
 
 def _add_xla_flag(flag: str, value: str) -> None:
