@@ -172,7 +172,7 @@ def test_the_installed_jaxlib_is_read_without_importing_it_or_package_metadata()
     from softbot.configuration import installed_jaxlib
 
     assert installed_jaxlib() == version("jaxlib")
-    # softbot --help configures too: importlib.metadata alone cost it 50 ms of its 0.2 s
+    # softbot --help configures too: importing importlib.metadata took 50 ms of it
     out = _fresh("import sys\nfrom softbot.configuration import installed_jaxlib\ninstalled_jaxlib()\n"
                  "out = sorted(m for m in sys.modules if m in ('jaxlib', 'importlib.metadata'))")
     assert out == []

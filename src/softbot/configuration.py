@@ -165,8 +165,9 @@ def loop_emitters(jaxlib_version: str | None = None) -> bool:
 def installed_jaxlib() -> str:
     """The installed jaxlib's version ("" where it is not installed as a distribution), read from its
     ``jaxlib-VERSION.dist-info`` folder beside the package (the wheel's standard name), so that neither
-    jaxlib nor ``importlib.metadata`` is imported: the latter alone cost ``softbot --help`` 50 ms of its
-    0.2 s. Anything else installed is asked of ``importlib.metadata``."""
+    jaxlib nor ``importlib.metadata`` is imported: importing the latter took 50 ms (``python -X importtime``),
+    and ``softbot --help`` went from 0.137 to 0.111 s median wall without it.
+    Anything else installed is asked of ``importlib.metadata``."""
     import importlib.util
 
     spec = importlib.util.find_spec("jaxlib")  # finds, does not import
@@ -174,7 +175,10 @@ def installed_jaxlib() -> str:
         return ""
     for where in spec.submodule_search_locations or ():
         site = os.path.dirname(where)
-        found = [n for n in os.listdir(site) if n.startswith("jaxlib-") and n.endswith(".dist-info")]
+        try:
+            found = [n for n in os.listdir(site) if n.startswith("jaxlib-") and n.endswith(".dist-info")]
+        except OSError:  # a folder that cannot be listed: asked of importlib.metadata below
+            continue
         if len(found) == 1:
             return found[0][len("jaxlib-"):-len(".dist-info")]
     from importlib.metadata import PackageNotFoundError, version

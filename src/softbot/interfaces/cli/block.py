@@ -44,12 +44,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """``softbot block``: the block up its ``--voltage`` ramp (with ``--film``, ``run_in_time`` runs)."""
     check_png_path(args.plot)
+    sets = parse_sets(args.set)
     from softbot.interfaces.cli.block_creep import refuse_history
 
     refuse_history(args)
     from softbot.robotfile.chain import read_block
 
-    inputs = read_block(_given(args), parse_sets(args.set), args.voltage, args.load)
+    inputs = read_block(_given(args), sets, args.voltage, args.load)
     from softbot.studies.kinds.block import block  # the compute layers, once the input is accepted
 
     answer = block(inputs)

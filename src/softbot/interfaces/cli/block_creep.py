@@ -35,7 +35,7 @@ def add_creep_options(p: argparse.ArgumentParser, run_in_time: Callable[[argpars
     """The creep options; ``--film`` selects ``run_in_time`` as the command's run."""
     g = p.add_argument_group("creep (a viscohyperelastic film, from softbot material fit)")
     g.add_argument("--film", metavar="PARAMS.toml", action=_SelectsRun, run=run_in_time,
-                   help="the film's fitted law: the block then answers in time")
+                   help="the film's fitted law: the block or chain then answers in time")
     g.add_argument("--voltage-step", metavar="V", help="a step to V at t = 0 (e.g. 2kV)")
     g.add_argument("--voltage-ramp", metavar="V", help="a ramp from 0 to V over --duration")
     g.add_argument("--voltage-square", metavar="V", help="a square wave 0/V of --period (first half on)")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from softbot.errors import InputError
 from softbot.interfaces.cli.block import instability_note
@@ -19,6 +19,9 @@ from softbot.interfaces.cli.common import (
     select_device,
 )
 from softbot.robotfile.document import load_robot_file
+
+if TYPE_CHECKING:
+    from softbot.robotfile.chain import ChainInputs
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,6 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``softbot chain``: the chain up its ``--voltage`` ramp (with ``--film``, ``run_in_time`` runs)."""
+    select_device(args.device)
+    check_png_path(args.plot)
     from softbot.interfaces.cli.block_creep import refuse_history
 
     refuse_history(args)
@@ -56,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
 
 def run_in_time(args: argparse.Namespace) -> int:
     """``softbot chain ... --film PARAMS.toml``: the chain with its creeping films along the voltage history."""
+    select_device(args.device)
+    check_png_path(args.plot)
     from softbot.interfaces.cli.block_creep import history_texts, show_chain_creep
 
     c = _read(args, history_texts(args))
@@ -66,10 +73,8 @@ def run_in_time(args: argparse.Namespace) -> int:
     return 0
 
 
-def _read(args: argparse.Namespace, history: dict[str, Any] | None) -> Any:
+def _read(args: argparse.Namespace, history: dict[str, Any] | None) -> ChainInputs:
     """The chain the file and flags give (``robotfile.chain.read_chain``), with ``history`` (--film's)."""
-    select_device(args.device)
-    check_png_path(args.plot)
     from softbot.robotfile.chain import read_chain
 
     flags = {"ids": args.ids, "phi": args.phi, "voltage": args.voltage, "load": args.load, "force": args.force,

@@ -21,7 +21,6 @@ stopped it) or when the verification did not reproduce the search's value.
 
 from __future__ import annotations
 
-import functools
 import math
 import re
 from collections.abc import Callable
@@ -266,18 +265,18 @@ def refine_start(doc: dict[str, Any], free: list[Free], choices: list[Axis], ev:
     indices, the objective there): what one executor task computes (module level, so a Dask worker can
     run it). Returns the number, the refinement and how many designs it evaluated. Each start keeps its
     own memory of the points it evaluated (a bounded simplex revisits points on the box's faces), so
-    the answer is the same wherever the starts run."""
+    its answer does not depend on which starts ran beside it or in what order; in another process (a
+    Dask worker) it agrees to that process's round-off."""
     k, x0, choice, v0 = start
     cache: dict[tuple[float, ...], float] = {x0: v0}
 
-    def objective_at(x_si: np.ndarray, choice_: tuple[int, ...]) -> float:
+    def signed_objective(x_si: np.ndarray) -> float:  # the start's choices held
         key = tuple(float(v) for v in x_si)
         if key not in cache:
-            cache[key] = _value(ev, _document(doc, free, choices, x_si, choice_), objective)
-        return cache[key]
+            cache[key] = _value(ev, _document(doc, free, choices, x_si, choice), objective)
+        return sign * cache[key]
 
-    r = _refine(free, np.array(x0), choice, functools.partial(_signed, objective_at, sign, choice), sign, samples,
-                max_evals)
+    r = _refine(free, np.array(x0), choice, signed_objective, sign, samples, max_evals)
     return k, r, len(cache) - 1
 
 
@@ -322,11 +321,6 @@ def _optimum_flags(objective: str, value: float, searched: float, free: list[Fre
                           "the verifying walk at the optimum did not reach a steady gait (the mean steps of the "
                           "two halves of its measured cycles differ by more than 5 %)"))
     return flags
-
-
-def _signed(f: Callable[[np.ndarray, tuple[int, ...]], float], sign: float, choice: tuple[int, ...],
-            x: np.ndarray) -> float:
-    return sign * f(x, choice)
 
 
 def _check_objective(ev: KindOutputs, doc: dict[str, Any], objective: str, goal: str) -> None:

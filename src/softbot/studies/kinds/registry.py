@@ -318,8 +318,8 @@ kind_module = kind_of  # the name design_robot and the walking benchmark know it
 
 
 def output_named(name: str, registry: Mapping[str, Kind] | None = None) -> tuple[Kind, Output]:
-    """The first kind (in registry order) with an output of that name or alias (``fit --target``,
-    which reads its targets before the robot file's kind is known)."""
+    """The first kind (in registry order) with an output of that name or alias: for a caller that has
+    no robot file's kind (``fit.parse_target`` without one; with one, ``fit_inputs.check_output``)."""
     reg = KINDS if registry is None else registry
     for k in reg.values():
         for o in k.outputs:
